@@ -1,0 +1,1 @@
+"""varact.allocation (see the package docstring of varact)."""

@@ -1,0 +1,1 @@
+"""varact.guidance (see the package docstring of varact)."""

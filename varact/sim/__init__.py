@@ -1,0 +1,1 @@
+"""varact.sim (see the package docstring of varact)."""

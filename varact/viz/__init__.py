@@ -1,0 +1,1 @@
+"""varact.viz (see the package docstring of varact)."""
