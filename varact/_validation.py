@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from varact.errors import ValidationError
+from varact.errors import Described, ValidationError
 
 __all__ = [
     "as_finite_array",
@@ -64,11 +64,13 @@ def as_finite_array(
         raise ValidationError(name, "an array of real numbers", value) from None
     if shape is not None:
         ok = array.ndim == len(shape) and all(
-            want is None or got == want for got, want in zip(array.shape, shape)
+            want is None or got == want for got, want in zip(array.shape, shape, strict=False)
         )
         if not ok:
-            wanted = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ")"
-            raise ValidationError(name, f"an array of shape {wanted}", f"shape {array.shape}")
+            parts = ["any" if s is None else str(s) for s in shape]
+            wanted = "(" + ", ".join(parts) + ("," if len(parts) == 1 else "") + ")"
+            raise ValidationError(name, f"an array of shape {wanted}",
+                                  Described(f"shape {array.shape}"))
     if allow_inf:
         if np.isnan(array).any():
             raise ValidationError(name, "no NaN entries", array)
@@ -125,7 +127,7 @@ def check_positive_definite(name: str, matrix: ArrayLike, size: int) -> NDArray[
         raise ValidationError(
             name,
             "a positive-definite matrix",
-            f"smallest eigenvalue of its symmetric part {eigenvalues.min():.6g}",
+            Described(f"smallest eigenvalue of its symmetric part {eigenvalues.min():.6g}"),
             "Masses and inertias must be positive; added mass enters as minus the derivative "
             "(M = M_RB - diag(X_udot, Y_vdot, N_rdot)).",
         )

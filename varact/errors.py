@@ -24,6 +24,7 @@ from __future__ import annotations
 
 __all__ = [
     "AllocationError",
+    "Described",
     "GuidanceError",
     "LawUnavailableError",
     "PathEndReached",
@@ -121,6 +122,13 @@ class SolverError(AllocationError):
 
 class PluginError(AllocationError):
     """A third-party allocator raised, or returned non-finite or mis-shaped forces."""
+
+
+class Described(str):
+    """A found value already described in words: shown without quotes in messages."""
+
+    def __repr__(self) -> str:
+        return str(self)
 
 
 def _show(found: object, limit: int = 120) -> str:

@@ -1,0 +1,53 @@
+"""The plant: thrusters, efficiencies, the actuator model, dynamics and vehicles.
+
+State vector order everywhere: ``[x, y, theta_m, u, v, r]`` (m, m, rad, m/s, m/s, rad/s).
+"""
+
+from varact.plant.actuation import (
+    actuation_matrix,
+    check_efficiency,
+    effective_actuation_matrix,
+)
+from varact.plant.actuator import ActuatorModel, ActuatorOutput
+from varact.plant.dynamics import Dynamics, Fossen3DOF, LapierreAUV, RigidBody
+from varact.plant.efficiency import (
+    CallableEfficiency,
+    ConstantEfficiency,
+    EfficiencyEvent,
+    EfficiencySchedule,
+    RampEfficiency,
+    SpeedDependentEfficiency,
+    StepEfficiency,
+    VehicleEfficiency,
+)
+from varact.plant.presets import PRESETS, crab3, seed_auv, supply_vessel, twin_propeller
+from varact.plant.thruster import Thruster
+from varact.plant.vehicle import STATE_NAMES, Vehicle
+
+__all__ = [
+    "PRESETS",
+    "STATE_NAMES",
+    "ActuatorModel",
+    "ActuatorOutput",
+    "CallableEfficiency",
+    "ConstantEfficiency",
+    "Dynamics",
+    "EfficiencyEvent",
+    "EfficiencySchedule",
+    "Fossen3DOF",
+    "LapierreAUV",
+    "RampEfficiency",
+    "RigidBody",
+    "SpeedDependentEfficiency",
+    "StepEfficiency",
+    "Thruster",
+    "Vehicle",
+    "VehicleEfficiency",
+    "actuation_matrix",
+    "check_efficiency",
+    "crab3",
+    "effective_actuation_matrix",
+    "seed_auv",
+    "supply_vessel",
+    "twin_propeller",
+]

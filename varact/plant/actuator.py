@@ -1,0 +1,120 @@
+"""The actuator model: what a thruster actually produces for a commanded thrust.
+
+Applied once per control step, in this order: saturation to [f_min, f_max], the dead zone
+(|command| below it gives zero thrust), the rate limit against the previously applied thrust
+over dt, and finally the efficiency d_i, which scales the thrust that reaches the body.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from varact._validation import as_finite_array, check_positive
+from varact.plant.actuation import check_efficiency
+from varact.plant.thruster import Thruster
+
+__all__ = ["ActuatorModel", "ActuatorOutput"]
+
+
+@dataclass(frozen=True)
+class ActuatorOutput:
+    """What the actuators did with a command.
+
+    Attributes
+    ----------
+    command
+        The commanded thrust [N] (n,).
+    thrust
+        Thrust produced after saturation, dead zone and rate limit [N] (n,).
+    effective
+        ``efficiency * thrust``: the force that reaches the body along each thruster [N].
+    saturated
+        Thrusters whose command was outside [f_min, f_max].
+    in_dead_zone
+        Thrusters whose (saturated) command was non-zero but inside the dead zone.
+    rate_limited
+        Thrusters whose change from the previous thrust exceeded ``rate_limit * dt``.
+    """
+
+    command: NDArray[np.float64]
+    thrust: NDArray[np.float64]
+    effective: NDArray[np.float64]
+    saturated: NDArray[np.bool_]
+    in_dead_zone: NDArray[np.bool_]
+    rate_limited: NDArray[np.bool_]
+
+
+class ActuatorModel:
+    """Saturation, dead zone, rate limit and efficiency of a set of thrusters.
+
+    Parameters
+    ----------
+    thrusters
+        The thrusters, whose limits, dead zones and rate limits are used.
+    """
+
+    def __init__(self, thrusters: Sequence[Thruster]):
+        self.thrusters = tuple(thrusters)
+        self.n = len(self.thrusters)
+        self.lower = np.array([t.f_min for t in self.thrusters])
+        self.upper = np.array([t.f_max for t in self.thrusters])
+        self.dead_zones = np.array([t.dead_zone for t in self.thrusters])
+        self.rate_limits = np.array(
+            [np.inf if t.rate_limit is None else t.rate_limit for t in self.thrusters]
+        )
+
+    def apply(
+        self,
+        command: ArrayLike,
+        previous: ArrayLike | None = None,
+        dt: float | None = None,
+        efficiency: ArrayLike | None = None,
+    ) -> ActuatorOutput:
+        """Apply the actuator model to a command.
+
+        Parameters
+        ----------
+        command
+            Commanded thrust per thruster [N] (n,).
+        previous
+            Thrust applied over the previous control step [N] (n,); the rate limit acts
+            against it. ``None`` (the first step) applies no rate limit.
+        dt
+            Control period [s], needed with ``previous`` when a thruster has a rate limit.
+        efficiency
+            d_i in [0, 1] (n,); ``None`` means all ones.
+
+        Returns
+        -------
+        ActuatorOutput
+        """
+        command = as_finite_array("command", command, (self.n,))
+        thrust = np.clip(command, self.lower, self.upper)
+        saturated = (command < self.lower) | (command > self.upper)
+        in_dead_zone = (np.abs(thrust) < self.dead_zones) & (thrust != 0.0)
+        thrust = np.where(in_dead_zone, 0.0, thrust)
+        rate_limited = np.zeros(self.n, dtype=bool)
+        if previous is not None and np.isfinite(self.rate_limits).any():
+            previous = as_finite_array("previous", previous, (self.n,))
+            if dt is None:
+                raise TypeError("ActuatorModel.apply: dt is required with previous when a "
+                                "thruster has a rate limit")
+            dt = check_positive("dt", dt)
+            max_step = self.rate_limits * dt
+            step = thrust - previous
+            rate_limited = np.abs(step) > max_step
+            thrust = np.where(rate_limited, previous + np.clip(step, -max_step, max_step),
+                              thrust)
+        d = np.ones(self.n) if efficiency is None else check_efficiency(efficiency, self.n)
+        return ActuatorOutput(
+            command=command,
+            thrust=thrust,
+            effective=d * thrust,
+            saturated=saturated,
+            in_dead_zone=in_dead_zone,
+            rate_limited=rate_limited,
+        )

@@ -1,0 +1,155 @@
+"""A general 3-DOF (surge, sway, yaw) marine craft model after Fossen."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from varact._validation import (
+    as_finite_array,
+    as_finite_float,
+    check_positive,
+    check_positive_definite,
+)
+from varact.plant.dynamics.base import Dynamics, velocity_of
+
+__all__ = ["Fossen3DOF", "coriolis_bias", "coriolis_bias_jacobian"]
+
+
+def coriolis_bias(M: NDArray[np.float64], nu: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return ``C(nu) nu`` for a planar body of inertia matrix ``M`` (rigid body or added mass).
+
+    With the linear momentum ``p = M[0:2] nu``, the planar Coriolis-centripetal vector is
+    ``(-r p_y, r p_x, u p_y - v p_x)``; for ``M = diag(m11, m22, m33)`` this is
+    ``(-m22 v r, m11 u r, (m22 - m11) u v)``.
+    """
+    u, v, r = nu
+    p_x, p_y = M[0] @ nu, M[1] @ nu
+    return np.array([-r * p_y, r * p_x, u * p_y - v * p_x])
+
+
+def coriolis_bias_jacobian(M: NDArray[np.float64], nu: NDArray[np.float64]) -> NDArray:
+    """Return ``d (C(nu) nu) / d nu`` (3 x 3) for :func:`coriolis_bias`."""
+    u, v, r = nu
+    p_x, p_y = M[0] @ nu, M[1] @ nu
+    jacobian = np.empty((3, 3))
+    jacobian[0] = -r * M[1]
+    jacobian[0, 2] -= p_y
+    jacobian[1] = r * M[0]
+    jacobian[1, 2] += p_x
+    jacobian[2] = u * M[1] - v * M[0]
+    jacobian[2, 0] += p_y
+    jacobian[2, 1] -= p_x
+    return jacobian
+
+
+class Fossen3DOF(Dynamics):
+    """Fossen's 3-DOF model ``M nu_dot + C(nu) nu + D(nu) nu = tau``.
+
+    ``M = M_RB + M_A`` with ``M_RB = [[m, 0, 0], [0, m, m x_g], [0, m x_g, I_z]]``;
+    ``C(nu) nu`` is the Coriolis-centripetal term of ``M_RB`` and ``M_A`` (see
+    :func:`coriolis_bias`); damping is ``D_L nu + D_Q (|nu| * nu)`` (element-wise product).
+
+    Parameters
+    ----------
+    mass
+        m [kg].
+    inertia
+        I_z about the body origin [kg m^2].
+    added_mass
+        ``M_A`` (3 x 3), positive: ``-[[X_udot, 0, 0], [0, Y_vdot, Y_rdot], [0, N_vdot, N_rdot]]``.
+    linear_damping
+        ``D_L`` (3 x 3), positive: ``-[[X_u, 0, 0], [0, Y_v, Y_r], [0, N_v, N_r]]``
+        [kg/s, kg m/s, kg m^2/s].
+    quadratic_damping
+        ``D_Q`` (3 x 3), applied to ``(|u| u, |v| v, |r| r)``, positive for drag.
+    x_g
+        Longitudinal position of the centre of gravity [m].
+    coriolis
+        Include ``C(nu) nu`` (on by default).
+    """
+
+    def __init__(
+        self,
+        mass: float,
+        inertia: float,
+        added_mass: ArrayLike | None = None,
+        linear_damping: ArrayLike | None = None,
+        quadratic_damping: ArrayLike | None = None,
+        x_g: float = 0.0,
+        coriolis: bool = True,
+    ):
+        self.mass = check_positive("mass", mass)
+        self.inertia = check_positive("inertia", inertia)
+        self.x_g = as_finite_float("x_g", x_g)
+        zeros = np.zeros((3, 3))
+        self.added_mass = zeros if added_mass is None else as_finite_array(
+            "added_mass", added_mass, (3, 3))
+        self.linear_damping = zeros if linear_damping is None else as_finite_array(
+            "linear_damping", linear_damping, (3, 3))
+        self.quadratic_damping = zeros if quadratic_damping is None else as_finite_array(
+            "quadratic_damping", quadratic_damping, (3, 3))
+        self.coriolis = bool(coriolis)
+        m = self.mass
+        self.rigid_body_mass = np.array(
+            [[m, 0.0, 0.0], [0.0, m, m * self.x_g], [0.0, m * self.x_g, self.inertia]])
+        total = self.rigid_body_mass + self.added_mass
+        check_positive_definite("M = M_RB + added_mass", total, 3)
+        self._set_inertia(total)
+        # The Coriolis vector uses the symmetric part of M (Fossen's construction).
+        self._coriolis_M = 0.5 * (total + total.T)
+
+    @property
+    def has_preferential_direction(self) -> bool:
+        """``m11 < m22``: surge is the easier direction, as for a ship or torpedo."""
+        return self.M[0, 0] < self.M[1, 1]
+
+    def bias(self, state: ArrayLike) -> NDArray[np.float64]:
+        """Return ``C(nu) nu + D_L nu + D_Q (|nu| * nu)``."""
+        nu = np.asarray(velocity_of(state), dtype=float)
+        n = self.linear_damping @ nu + self.quadratic_damping @ (np.abs(nu) * nu)
+        if self.coriolis:
+            n = n + coriolis_bias(self._coriolis_M, nu)
+        return n
+
+    def bias_jacobian(self, state: ArrayLike) -> NDArray[np.float64]:
+        """Return ``d n / d(u, v, r)``."""
+        nu = np.asarray(velocity_of(state), dtype=float)
+        jacobian = self.linear_damping + self.quadratic_damping * (2.0 * np.abs(nu))
+        if self.coriolis:
+            jacobian = jacobian + coriolis_bias_jacobian(self._coriolis_M, nu)
+        return jacobian
+
+    @classmethod
+    def supply_vessel(cls, coriolis: bool = False) -> Fossen3DOF:
+        """Fossen's offshore supply vessel (L = 76.2 m, m = 6.0e6 kg), low-speed model.
+
+        Non-dimensional (Bis system) inertia and linear damping as published with Fossen's
+        Marine Systems Simulator, scaled with m, L and g = 9.81 m/s^2. The inertia matrix
+        couples sway and yaw. The published model is linear, for low speed (no Coriolis);
+        ``coriolis=True`` adds the Coriolis-centripetal terms of the same inertia for runs
+        at speed.
+        """
+        m, length, g = 6.0e6, 76.2, 9.81
+        bis_mass = np.array([[1.1274, 0.0, 0.0], [0.0, 1.8902, -0.0744],
+                             [0.0, -0.0744, 0.1278]])
+        bis_damping = np.array([[0.0358, 0.0, 0.0], [0.0, 0.1183, -0.0124],
+                                [0.0, -0.0041, 0.0308]])
+        mass_scale = np.array([[m, m, m * length], [m, m, m * length],
+                               [m * length, m * length, m * length**2]])
+        w = np.sqrt(g / length)
+        damping_scale = mass_scale * w
+        total_mass = bis_mass * mass_scale
+        inertia = 0.25**2 * m * length**2  # rigid-body part; the rest is added mass
+        rigid = np.diag([m, m, inertia])
+        return cls(
+            mass=m,
+            inertia=inertia,
+            added_mass=total_mass - rigid,
+            linear_damping=bis_damping * damping_scale,
+            coriolis=coriolis,
+        )
+
+    def __repr__(self) -> str:
+        return (f"Fossen3DOF(mass={self.mass:g}, inertia={self.inertia:g}, "
+                f"coriolis={self.coriolis})")

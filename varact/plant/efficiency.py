@@ -1,0 +1,338 @@
+"""Efficiency schedules d_i(t, state) in [0, 1]: 1 = nominal thruster, 0 = lost.
+
+A schedule is a callable ``(t, state) -> float`` with an ``events()`` method listing the times
+at which something changes (used by the closed loop to mark faults and align control steps).
+:class:`VehicleEfficiency` combines one schedule per thruster into the vector d(t, state).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from varact._validation import as_finite_float, check_in_interval, check_positive
+from varact.errors import ValidationError
+
+__all__ = [
+    "CallableEfficiency",
+    "ConstantEfficiency",
+    "EfficiencyEvent",
+    "EfficiencySchedule",
+    "RampEfficiency",
+    "SpeedDependentEfficiency",
+    "StepEfficiency",
+    "VehicleEfficiency",
+]
+
+
+@dataclass(frozen=True)
+class EfficiencyEvent:
+    """A time at which a thruster's efficiency changes.
+
+    Attributes
+    ----------
+    time
+        When it happens [s].
+    thruster
+        Index of the thruster (``-1`` when not yet attached to a vehicle).
+    kind
+        ``"step"``, ``"ramp-start"``, ``"ramp-end"`` or ``"custom"``.
+    description
+        Human-readable text, e.g. ``"thruster 0: d 1 -> 0"``.
+    value
+        The efficiency after the event, when known.
+    """
+
+    time: float
+    thruster: int
+    kind: str
+    description: str
+    value: float | None = None
+
+
+def _unit_interval(name: str, value: object) -> float:
+    return check_in_interval(name, value, 0.0, 1.0)
+
+
+class EfficiencySchedule(ABC):
+    """Base class of one thruster's efficiency schedule."""
+
+    @abstractmethod
+    def __call__(self, t: float, state: NDArray[np.float64] | None = None) -> float:
+        """Return the efficiency in [0, 1] at time ``t`` [s] and vehicle ``state``."""
+
+    def events(self) -> list[EfficiencyEvent]:
+        """Return the times at which the schedule changes (empty for a smooth one)."""
+        return []
+
+    @property
+    def depends_on_state(self) -> bool:
+        """Whether the value depends on the vehicle state (not only on time)."""
+        return False
+
+
+@dataclass(frozen=True)
+class ConstantEfficiency(EfficiencySchedule):
+    """A constant efficiency ``value`` in [0, 1]."""
+
+    value: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "value", _unit_interval("value", self.value))
+
+    def __call__(self, t: float, state: NDArray[np.float64] | None = None) -> float:
+        """Return the constant value."""
+        return self.value
+
+
+@dataclass(frozen=True)
+class StepEfficiency(EfficiencySchedule):
+    """Efficiency ``before`` until ``time`` [s], then ``value`` (a sudden fault or recovery).
+
+    The new value applies from ``t >= time`` on.
+    """
+
+    time: float
+    value: float
+    before: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "time", as_finite_float("time", self.time))
+        object.__setattr__(self, "value", _unit_interval("value", self.value))
+        object.__setattr__(self, "before", _unit_interval("before", self.before))
+
+    def __call__(self, t: float, state: NDArray[np.float64] | None = None) -> float:
+        """Return ``before`` or ``value``."""
+        return self.value if t >= self.time else self.before
+
+    def events(self) -> list[EfficiencyEvent]:
+        """The one step."""
+        text = f"d {self.before:g} -> {self.value:g}"
+        return [EfficiencyEvent(self.time, -1, "step", text, self.value)]
+
+
+@dataclass(frozen=True)
+class RampEfficiency(EfficiencySchedule):
+    """Linear ramp from ``v0`` at ``t0`` to ``v1`` at ``t1`` [s], constant outside."""
+
+    t0: float
+    t1: float
+    v0: float = 1.0
+    v1: float = 0.0
+
+    def __post_init__(self) -> None:
+        t0 = as_finite_float("t0", self.t0)
+        t1 = as_finite_float("t1", self.t1)
+        if not t1 > t0:
+            raise ValidationError("t1", f"a time > t0 = {t0:g}", self.t1)
+        object.__setattr__(self, "t0", t0)
+        object.__setattr__(self, "t1", t1)
+        object.__setattr__(self, "v0", _unit_interval("v0", self.v0))
+        object.__setattr__(self, "v1", _unit_interval("v1", self.v1))
+
+    def __call__(self, t: float, state: NDArray[np.float64] | None = None) -> float:
+        """Return the ramp's value at ``t``."""
+        if t <= self.t0:
+            return self.v0
+        if t >= self.t1:
+            return self.v1
+        fraction = (t - self.t0) / (self.t1 - self.t0)
+        return self.v0 + fraction * (self.v1 - self.v0)
+
+    def events(self) -> list[EfficiencyEvent]:
+        """Start and end of the ramp."""
+        return [
+            EfficiencyEvent(self.t0, -1, "ramp-start", f"d ramps {self.v0:g} -> {self.v1:g}",
+                            self.v0),
+            EfficiencyEvent(self.t1, -1, "ramp-end", f"d reaches {self.v1:g}", self.v1),
+        ]
+
+
+@dataclass(frozen=True)
+class SpeedDependentEfficiency(EfficiencySchedule):
+    """Efficiency falling with forward speed: ``d = clip(1 - |u| / critical_speed, minimum, 1)``.
+
+    The usual model of a tunnel (cross-flow) thruster that loses effect at speed.
+
+    Parameters
+    ----------
+    critical_speed
+        Surge speed U_c [m/s] at which the thruster would be useless, ``> 0``.
+    minimum
+        Floor of the efficiency, in [0, 1].
+    """
+
+    critical_speed: float
+    minimum: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "critical_speed", check_positive("critical_speed", self.critical_speed)
+        )
+        object.__setattr__(self, "minimum", _unit_interval("minimum", self.minimum))
+
+    def __call__(self, t: float, state: NDArray[np.float64] | None = None) -> float:
+        """Return the efficiency at the surge speed ``state[3]``."""
+        if state is None:
+            raise ValidationError("state", "the vehicle state [x, y, theta_m, u, v, r]", None,
+                                  "A speed-dependent efficiency needs the state.")
+        value = 1.0 - abs(float(state[3])) / self.critical_speed
+        return min(1.0, max(self.minimum, value))
+
+    @property
+    def depends_on_state(self) -> bool:
+        """True: it reads the surge speed."""
+        return True
+
+
+class CallableEfficiency(EfficiencySchedule):
+    """A user function ``d(t, state)``; its result is checked to be in [0, 1] at every call.
+
+    Parameters
+    ----------
+    function
+        ``function(t, state) -> float``.
+    events
+        Optional times [s] (or :class:`EfficiencyEvent` objects) at which it changes abruptly.
+    depends_on_state
+        Whether it reads the state.
+    """
+
+    def __init__(
+        self,
+        function: Callable[[float, NDArray[np.float64] | None], float],
+        events: Iterable[float | EfficiencyEvent] = (),
+        depends_on_state: bool = True,
+    ):
+        if not callable(function):
+            raise ValidationError("function", "a callable d(t, state)", function)
+        self.function = function
+        self._events = [
+            event if isinstance(event, EfficiencyEvent)
+            else EfficiencyEvent(as_finite_float("events[]", event), -1, "custom",
+                                 "user-defined change")
+            for event in events
+        ]
+        self._depends_on_state = bool(depends_on_state)
+
+    def __call__(self, t: float, state: NDArray[np.float64] | None = None) -> float:
+        """Return the user function's value, checked."""
+        value = self.function(t, state)
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            raise ValidationError("efficiency function result", "a number in [0, 1]",
+                                  value) from None
+        if not (0.0 <= number <= 1.0) or math.isnan(number):
+            raise ValidationError(f"efficiency function result at t = {t:g}",
+                                  "a number in [0, 1]", value,
+                                  "Clip inside your function if that is what you mean.")
+        return number
+
+    def events(self) -> list[EfficiencyEvent]:
+        """The user-declared events."""
+        return list(self._events)
+
+    @property
+    def depends_on_state(self) -> bool:
+        """As declared by the user."""
+        return self._depends_on_state
+
+
+ScheduleLike = EfficiencySchedule | float | Callable[[float, NDArray[np.float64] | None], float]
+
+
+def _as_schedule(name: str, schedule: ScheduleLike) -> EfficiencySchedule:
+    if isinstance(schedule, EfficiencySchedule):
+        return schedule
+    if isinstance(schedule, (int, float, np.floating)) and not isinstance(schedule, bool):
+        return ConstantEfficiency(_unit_interval(name, schedule))
+    if callable(schedule):
+        return CallableEfficiency(schedule)
+    raise ValidationError(name, "an EfficiencySchedule, a number in [0, 1] or a callable",
+                          schedule)
+
+
+class VehicleEfficiency:
+    """Efficiencies of all n thrusters of a vehicle, ``d(t, state)`` of shape (n,).
+
+    Parameters
+    ----------
+    n
+        Number of thrusters.
+    schedules
+        Per-thruster schedules: a mapping ``{index: schedule}`` (others stay at 1) or a
+        sequence of n schedules. A schedule may be an :class:`EfficiencySchedule`, a number
+        in [0, 1] or a callable ``d(t, state)``.
+
+    Examples
+    --------
+    >>> eff = VehicleEfficiency(3, {0: StepEfficiency(time=20.0, value=0.0)})
+    >>> eff(25.0, None).tolist()
+    [0.0, 1.0, 1.0]
+    """
+
+    def __init__(
+        self,
+        n: int,
+        schedules: Mapping[int, ScheduleLike] | Sequence[ScheduleLike] | None = None,
+    ):
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValidationError("n", "a positive integer (number of thrusters)", n)
+        self.n = int(n)
+        per_thruster: list[EfficiencySchedule] = [ConstantEfficiency(1.0)] * self.n
+        if schedules is None:
+            pass
+        elif isinstance(schedules, Mapping):
+            for key, schedule in schedules.items():
+                if isinstance(key, bool) or not isinstance(key, (int, np.integer)) \
+                        or not 0 <= key < self.n:
+                    raise ValidationError("schedules key", f"a thruster index in [0, {self.n})",
+                                          key)
+                per_thruster[int(key)] = _as_schedule(f"schedules[{key}]", schedule)
+        else:
+            schedules = list(schedules)
+            if len(schedules) != self.n:
+                raise ValidationError("schedules", f"{self.n} schedules (one per thruster)",
+                                      f"{len(schedules)} schedules")
+            per_thruster = [_as_schedule(f"schedules[{i}]", s) for i, s in enumerate(schedules)]
+        self.schedules: tuple[EfficiencySchedule, ...] = tuple(per_thruster)
+        self.depends_on_state = any(s.depends_on_state for s in self.schedules)
+        self._constant = all(isinstance(s, ConstantEfficiency) for s in self.schedules)
+        self._constant_value = np.array([s(0.0, None) for s in self.schedules]) \
+            if self._constant else None
+
+    @classmethod
+    def nominal(cls, n: int) -> VehicleEfficiency:
+        """All thrusters at efficiency 1 for ever."""
+        return cls(n)
+
+    def __call__(self, t: float, state: ArrayLike | None = None) -> NDArray[np.float64]:
+        """Return d(t, state), shape (n,)."""
+        if self._constant_value is not None:
+            return self._constant_value.copy()
+        return np.array([schedule(t, state) for schedule in self.schedules])
+
+    def events(self) -> list[EfficiencyEvent]:
+        """All events of all thrusters, sorted by time, with thruster indices filled in."""
+        found = []
+        for index, schedule in enumerate(self.schedules):
+            for event in schedule.events():
+                found.append(EfficiencyEvent(event.time, index, event.kind,
+                                             f"thruster {index}: {event.description}",
+                                             event.value))
+        return sorted(found, key=lambda event: (event.time, event.thruster))
+
+    def with_schedule(self, index: int, schedule: ScheduleLike) -> VehicleEfficiency:
+        """Return a copy in which thruster ``index`` follows ``schedule``."""
+        mapping = dict(enumerate(self.schedules))
+        mapping[index] = schedule
+        return VehicleEfficiency(self.n, mapping)
+
+    def __repr__(self) -> str:
+        return f"VehicleEfficiency(n={self.n}, schedules={list(self.schedules)!r})"

@@ -1,0 +1,149 @@
+"""A vehicle: thrusters, their efficiencies, and a dynamics model, integrated in time."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from varact._validation import as_finite_array, check_positive
+from varact.errors import ValidationError
+from varact.plant.actuation import actuation_matrix, check_efficiency
+from varact.plant.actuator import ActuatorModel
+from varact.plant.dynamics.base import Dynamics
+from varact.plant.efficiency import VehicleEfficiency
+from varact.plant.integrators import integrate
+from varact.plant.thruster import Thruster
+
+__all__ = ["STATE_NAMES", "Vehicle"]
+
+#: Order of the state vector: inertial position [m], heading [rad], body velocity
+#: (surge [m/s], sway [m/s], yaw rate [rad/s]).
+STATE_NAMES = ("x", "y", "theta_m", "u", "v", "r")
+
+
+class Vehicle:
+    """A planar vehicle driven by fixed-direction thrusters.
+
+    The state is ``[x, y, theta_m, u, v, r]``: inertial position [m], heading [rad] and the
+    body-frame velocity (surge [m/s], sway [m/s], yaw rate [rad/s]). Kinematics:
+    ``(x_dot, y_dot) = R(theta_m) (u, v)``, ``theta_m_dot = r``; kinetics:
+    ``M nu_dot + n(nu) = A f`` with ``A = A' diag(d(t, state))``.
+
+    Parameters
+    ----------
+    thrusters
+        The thrusters (at least one).
+    dynamics
+        A :class:`~varact.plant.dynamics.Dynamics` model.
+    efficiency
+        A :class:`~varact.plant.efficiency.VehicleEfficiency` (default: all ones), or a
+        mapping/sequence accepted by its constructor.
+    name
+        Optional label.
+    """
+
+    def __init__(
+        self,
+        thrusters: Sequence[Thruster],
+        dynamics: Dynamics,
+        efficiency: VehicleEfficiency | dict | Sequence | None = None,
+        name: str | None = None,
+    ):
+        self.geometry = actuation_matrix(thrusters)
+        self.geometry.setflags(write=False)
+        self.thrusters: tuple[Thruster, ...] = tuple(thrusters)
+        self.n_thrusters = len(self.thrusters)
+        if not isinstance(dynamics, Dynamics):
+            raise ValidationError("dynamics", "a varact.plant.dynamics.Dynamics model", dynamics)
+        self.dynamics = dynamics
+        if efficiency is None:
+            efficiency = VehicleEfficiency(self.n_thrusters)
+        elif not isinstance(efficiency, VehicleEfficiency):
+            efficiency = VehicleEfficiency(self.n_thrusters, efficiency)
+        if efficiency.n != self.n_thrusters:
+            raise ValidationError("efficiency", f"a schedule for {self.n_thrusters} thrusters",
+                                  f"one for {efficiency.n}")
+        self.efficiency = efficiency
+        self.actuator = ActuatorModel(self.thrusters)
+        self.lower = self.actuator.lower
+        self.upper = self.actuator.upper
+        self.dead_zones = self.actuator.dead_zones
+        self.rate_limits = self.actuator.rate_limits
+        self.name = name
+
+    @property
+    def thruster_names(self) -> list[str]:
+        """Thruster labels (their ``name`` or ``"T<i>"``)."""
+        return [t.name or f"T{i}" for i, t in enumerate(self.thrusters)]
+
+    def with_efficiency(self, efficiency: VehicleEfficiency | dict | Sequence) -> Vehicle:
+        """Return the same vehicle with another efficiency schedule."""
+        return Vehicle(self.thrusters, self.dynamics, efficiency, self.name)
+
+    def check_state(self, state: ArrayLike, name: str = "state") -> NDArray[np.float64]:
+        """Return ``state`` as a finite (6,) array ``[x, y, theta_m, u, v, r]``."""
+        return as_finite_array(name, state, (6,))
+
+    def efficiency_at(self, t: float, state: ArrayLike | None = None) -> NDArray[np.float64]:
+        """Return the efficiencies d(t, state), shape (n,)."""
+        return self.efficiency(t, state)
+
+    def actuation_matrix(
+        self, t: float, state: ArrayLike | None = None, efficiency: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """Return ``A = A' diag(d)`` (3 x n) at time ``t`` and ``state``.
+
+        ``efficiency`` overrides the schedule (e.g. a controller's estimate).
+        """
+        if efficiency is None:
+            d = self.efficiency(t, state)
+        else:
+            d = check_efficiency(efficiency, self.n_thrusters)
+        return self.geometry * d
+
+    def derivative(
+        self,
+        t: float,
+        state: NDArray[np.float64],
+        forces: NDArray[np.float64],
+        efficiency: ArrayLike | None = None,
+    ) -> NDArray[np.float64]:
+        """Return the state derivative for thrust ``forces`` [N] (before efficiency).
+
+        The efficiency is evaluated at ``(t, state)`` unless given.
+        """
+        x, y, theta, u, v, r = state
+        d = self.efficiency(t, state) if efficiency is None else efficiency
+        tau = self.geometry @ (d * forces)
+        nu_dot = self.dynamics.accelerations(state, tau)
+        c, s = math.cos(theta), math.sin(theta)
+        return np.array([c * u - s * v, s * u + c * v, r, nu_dot[0], nu_dot[1], nu_dot[2]])
+
+    def step(
+        self,
+        t: float,
+        state: ArrayLike,
+        forces: ArrayLike,
+        dt: float,
+        method: str = "rk4",
+        substeps: int = 1,
+    ) -> NDArray[np.float64]:
+        """Integrate over ``[t, t + dt]`` with the thrust ``forces`` [N] held constant.
+
+        ``forces`` is what the thrusters produce (after the actuator model, before the
+        efficiency, which is applied inside as d(t, state) so a state-dependent efficiency
+        acts continuously). ``method`` is ``"rk4"`` (default), ``"rk2"`` or ``"adaptive"``
+        (scipy ``solve_ivp``); ``substeps`` fixed steps are taken inside ``dt``.
+        """
+        state = self.check_state(state)
+        forces = as_finite_array("forces", forces, (self.n_thrusters,))
+        dt = check_positive("dt", dt)
+        return integrate(lambda time, x: self.derivative(time, x, forces), t, state, dt,
+                         method=method, substeps=substeps)
+
+    def __repr__(self) -> str:
+        label = f"{self.name!r}, " if self.name else ""
+        return f"Vehicle({label}{self.n_thrusters} thrusters, {self.dynamics!r})"
