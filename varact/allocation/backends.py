@@ -1,0 +1,436 @@
+"""QP backends: one small adapter per solver, all solving the same dense problem.
+
+Every backend solves ::
+
+    minimise    0.5 y' H y + h' y
+    subject to  lo <= y <= hi,   cl <= C y <= cu
+
+and returns a :class:`BackendSolution`. Two backends keep a persistent solver object between
+control steps and only update its data (the fast path): ``daqp`` (a ``daqp.Model`` per problem
+shape, warm-started from the previous active set) and ``proxsuite`` (a dense ProxQP object per
+shape). Every other name goes through :func:`qpsolvers.solve_qp`.
+
+Accuracy
+--------
+Active-set solvers (daqp, quadprog) are exact on these problems. First-order and interior-point
+solvers are run with tight tolerances (see :data:`BACKEND_SETTINGS`); the accuracy they reach on
+the allocation test suite is :data:`BACKEND_ACCURACY` (relative, on forces and objective), which
+is what the tests check, in the way qpsolvers documents a tolerance per solver.
+
+Known traps handled here
+------------------------
+- proxsuite 0.8.0 crashes when warm start from the previous result is set and ``update()`` is
+  called before the first ``solve()``: the adapter calls ``init()`` for a new shape and only
+  switches the warm start on after a solve.
+- OSQP and Clarabel get CSC matrices (no conversion warning) and tight tolerances; HiGHS gets a
+  time limit (it can hang on a degenerate QP).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from varact.errors import SolverError, ValidationError
+
+__all__ = [
+    "BACKEND_ACCURACY",
+    "BACKEND_SETTINGS",
+    "BackendSolution",
+    "DaqpBackend",
+    "ProxsuiteBackend",
+    "QPBackend",
+    "QpsolversBackend",
+    "QuadprogBackend",
+    "available_backends",
+    "make_backend",
+]
+
+Array = NDArray[np.float64]
+
+#: Infinite bounds are passed to the solvers as +-INF.
+INF = 1e20
+
+#: Settings used for solvers reached through qpsolvers (tight, because the Hessian is
+#: gamma-sized along the range of the task matrix and 1 along its null space).
+BACKEND_SETTINGS: dict[str, dict[str, Any]] = {
+    "osqp": {
+        "eps_abs": 1e-10,
+        "eps_rel": 1e-10,
+        "max_iter": 200000,
+        "polishing": True,
+        "verbose": False,
+    },
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": 10000},
+    "clarabel": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12},
+    "highs": {"time_limit": 0.05},
+    "quadprog": {},
+    "daqp": {},
+}
+
+#: Relative accuracy each backend is tested to on the allocation suite.
+BACKEND_ACCURACY: dict[str, float] = {
+    "daqp": 1e-6,
+    "quadprog": 1e-6,
+    "proxsuite": 1e-5,
+    "proxqp": 1e-5,
+    "osqp": 1e-3,
+    "clarabel": 1e-5,
+}
+
+
+@dataclass
+class BackendSolution:
+    """What a backend returns.
+
+    Attributes
+    ----------
+    x : ndarray or None
+        The solution, None when the backend failed.
+    status : str
+        ``"optimal"``, ``"infeasible"`` or ``"failed"``.
+    iterations : int
+        Solver iterations when known, else -1.
+    """
+
+    x: Array | None
+    status: str
+    iterations: int = -1
+
+    @property
+    def ok(self) -> bool:
+        """True when a solution was found."""
+        return self.status == "optimal" and self.x is not None
+
+
+class QPBackend(Protocol):
+    """The interface every backend implements."""
+
+    name: str
+
+    def solve(
+        self,
+        H: Array,
+        h: Array,
+        lo: Array,
+        hi: Array,
+        C: Array,
+        cl: Array,
+        cu: Array,
+    ) -> BackendSolution:
+        """Solve the QP described in the module docstring."""
+        ...  # pragma: no cover
+
+
+def _finite(bound: Array, sign: float) -> Array:
+    return np.where(np.isfinite(bound), bound, sign * INF)
+
+
+class DaqpBackend:
+    """DAQP through persistent ``daqp.Model`` objects, one per problem shape.
+
+    Parameters
+    ----------
+    primal_tol
+        Primal feasibility tolerance (the variables are scaled to O(1) and the constraint rows
+        normalised, so this is relative).
+    iter_limit
+        Iteration limit.
+    warm_start
+        Reuse the previous active set between calls (DAQP does so when ``sense`` is not
+        re-sent); False resets it every call.
+    """
+
+    name = "daqp"
+
+    def __init__(
+        self, primal_tol: float = 1e-10, iter_limit: int = 1000, warm_start: bool = True
+    ) -> None:
+        import daqp
+
+        self._daqp = daqp
+        self._models: dict[tuple[int, int], Any] = {}
+        self._settings = {"primal_tol": float(primal_tol), "iter_limit": int(iter_limit)}
+        self.warm_start = bool(warm_start)
+
+    def solve(self, H, h, lo, hi, C, cl, cu) -> BackendSolution:  # noqa: D102
+        ny = H.shape[0]
+        nc = C.shape[0]
+        bu = np.concatenate((_finite(hi, 1.0), _finite(cu, 1.0))) if nc else _finite(hi, 1.0)
+        bl = np.concatenate((_finite(lo, -1.0), _finite(cl, -1.0))) if nc else _finite(lo, -1.0)
+        key = (ny, nc)
+        model = self._models.get(key)
+        if model is None:
+            model = self._daqp.Model()
+            model.setup(H, h, C, bu, bl, np.zeros(ny + nc, dtype=np.int32))
+            model.settings = self._settings
+            self._models[key] = model
+        else:
+            # daqp 0.11 cannot update a zero-row A: pass A only when there are rows
+            data = {"H": H, "f": h, "bupper": bu, "blower": bl}
+            if nc:
+                data["A"] = C
+            if not self.warm_start:
+                data["sense"] = np.zeros(ny + nc, np.int32)
+            if model.update(**data) < 0:
+                return self._reset(key, H, h, C, bu, bl)
+        x, _fval, exitflag, info = model.solve()
+        if exitflag == -1:
+            return BackendSolution(None, "infeasible", int(info["iterations"]))
+        if exitflag <= 0:
+            # a stale active set can cycle: retry cold once
+            return self._reset(key, H, h, C, bu, bl)
+        return BackendSolution(np.array(x), "optimal", int(info["iterations"]))
+
+    def _reset(self, key, H, h, C, bu, bl) -> BackendSolution:
+        model = self._daqp.Model()
+        model.setup(H, h, C, bu, bl, np.zeros(bu.shape[0], dtype=np.int32))
+        model.settings = self._settings
+        self._models[key] = model
+        x, _fval, exitflag, info = model.solve()
+        if exitflag == -1:
+            return BackendSolution(None, "infeasible", int(info["iterations"]))
+        if exitflag <= 0:
+            return BackendSolution(None, "failed", int(info["iterations"]))
+        return BackendSolution(np.array(x), "optimal", int(info["iterations"]))
+
+
+class QuadprogBackend:
+    """quadprog (Goldfarb-Idnani dual active set) called directly: exact, no warm start."""
+
+    name = "quadprog"
+
+    def __init__(self) -> None:
+        import quadprog
+
+        self._solve = quadprog.solve_qp
+
+    def solve(self, H, h, lo, hi, C, cl, cu) -> BackendSolution:  # noqa: D102
+        ny = H.shape[0]
+        eye = np.eye(ny)
+        blocks = []
+        rhs = []
+        for matrix, lower, upper in ((eye, lo, hi), (C, cl, cu)):
+            fl = np.isfinite(lower)
+            fu = np.isfinite(upper)
+            if fl.any():
+                blocks.append(matrix[fl])
+                rhs.append(lower[fl])
+            if fu.any():
+                blocks.append(-matrix[fu])
+                rhs.append(-upper[fu])
+        if blocks:
+            Cq = np.vstack(blocks).T
+            bq = np.concatenate(rhs)
+        else:
+            Cq = np.zeros((ny, 0))
+            bq = np.zeros(0)
+        try:
+            x, *_rest, iterations, _lagr, _act = self._solve(H, -h, Cq, bq, 0)
+        except ValueError as exc:
+            text = str(exc)
+            if "constraints are inconsistent" in text:
+                return BackendSolution(None, "infeasible")
+            return BackendSolution(None, "failed")
+        return BackendSolution(np.asarray(x), "optimal", int(iterations[0]))
+
+
+class ProxsuiteBackend:
+    """ProxQP dense objects kept between calls (one per shape), warm-started.
+
+    Parameters
+    ----------
+    eps_abs, eps_rel
+        Stopping tolerances (tight by default: see the module docstring).
+    max_iter
+        Iteration limit.
+    """
+
+    name = "proxsuite"
+
+    def __init__(self, eps_abs: float = 1e-10, eps_rel: float = 0.0, max_iter: int = 10000):
+        import proxsuite
+
+        self._proxqp = proxsuite.proxqp
+        self._objects: dict[tuple[int, int], Any] = {}
+        self.eps_abs = float(eps_abs)
+        self.eps_rel = float(eps_rel)
+        self.max_iter = int(max_iter)
+
+    def solve(self, H, h, lo, hi, C, cl, cu) -> BackendSolution:  # noqa: D102
+        ny = H.shape[0]
+        nc = C.shape[0]
+        key = (ny, nc)
+        qp = self._objects.get(key)
+        lo_f = _finite(lo, -1.0)
+        hi_f = _finite(hi, 1.0)
+        cl_f = _finite(cl, -1.0)
+        cu_f = _finite(cu, 1.0)
+        Cm = C if nc else None
+        if qp is None:
+            qp = self._proxqp.dense.QP(ny, 0, nc, True)
+            qp.settings.eps_abs = self.eps_abs
+            qp.settings.eps_rel = self.eps_rel
+            qp.settings.max_iter = self.max_iter
+            qp.settings.verbose = False
+            qp.init(H, h, None, None, Cm, cl_f if nc else None, cu_f if nc else None, lo_f, hi_f)
+            qp.solve()
+            # only now is warm start from the previous result safe (proxsuite 0.8.0 crash)
+            qp.settings.initial_guess = self._proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            self._objects[key] = qp
+        else:
+            qp.update(
+                H,
+                h,
+                None,
+                None,
+                Cm,
+                cl_f if nc else None,
+                cu_f if nc else None,
+                lo_f,
+                hi_f,
+                update_preconditioner=True,
+            )
+            qp.solve()
+        status = qp.results.info.status
+        name = str(status).rsplit(".", 1)[-1]
+        iterations = int(qp.results.info.iter)
+        if name == "PROXQP_SOLVED":
+            return BackendSolution(np.array(qp.results.x), "optimal", iterations)
+        if "INFEASIBLE" in name:
+            self._objects.pop(key, None)
+            return BackendSolution(None, "infeasible", iterations)
+        self._objects.pop(key, None)
+        return BackendSolution(None, "failed", iterations)
+
+
+@contextlib.contextmanager
+def _quiet_c_stdout() -> Iterator[None]:
+    """Silence writes to file descriptor 1 (OSQP prints from C even with verbose=False)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        fd = 1
+    try:
+        saved = os.dup(fd)
+    except OSError:  # no real stdout: nothing to silence
+        yield
+        return
+    with open(os.devnull, "w") as devnull:
+        sys.stdout.flush()
+        os.dup2(devnull.fileno(), fd)
+        try:
+            yield
+        finally:
+            os.dup2(saved, fd)
+            os.close(saved)
+
+
+class QpsolversBackend:
+    """Any solver known to :mod:`qpsolvers` (a new solver object every call).
+
+    Parameters
+    ----------
+    solver
+        qpsolvers' name (``"osqp"``, ``"clarabel"``, ``"proxqp"``, ``"quadprog"``, ...).
+    settings
+        Solver settings; default :data:`BACKEND_SETTINGS` for that solver.
+    """
+
+    def __init__(self, solver: str, **settings: Any) -> None:
+        import qpsolvers
+
+        if solver not in qpsolvers.available_solvers:
+            raise ValidationError(
+                "solver",
+                f"one of the installed QP solvers {sorted(available_backends())}",
+                solver,
+                "Install the solver's Python package (pip install qpsolvers[open_source_solvers]).",
+            )
+        self._qpsolvers = qpsolvers
+        self.name = solver
+        self.settings = {**BACKEND_SETTINGS.get(solver, {}), **settings}
+        self._sparse = solver in qpsolvers.sparse_solvers and solver not in qpsolvers.dense_solvers
+
+    def solve(self, H, h, lo, hi, C, cl, cu) -> BackendSolution:  # noqa: D102
+        fu = np.isfinite(cu)
+        fl = np.isfinite(cl)
+        G = np.vstack((C[fu], -C[fl])) if C.shape[0] else None
+        g = np.concatenate((cu[fu], -cl[fl])) if C.shape[0] else None
+        if G is not None and G.shape[0] == 0:
+            G = g = None
+        P = H
+        if self._sparse:
+            import scipy.sparse as sp
+
+            P = sp.csc_matrix(H)
+            if G is not None:
+                G = sp.csc_matrix(G)
+        quiet = _quiet_c_stdout() if self.name == "osqp" else contextlib.nullcontext()
+        try:
+            with warnings.catch_warnings(), quiet:
+                warnings.simplefilter("ignore")
+                problem = self._qpsolvers.Problem(P, h, G, g, None, None, lo, hi)
+                solution = self._qpsolvers.solve_problem(problem, solver=self.name, **self.settings)
+        except Exception as exc:  # a backend error is a failed solve, not a crash
+            raise SolverError(f"{self.name} raised {type(exc).__name__}: {exc}") from exc
+        if solution.found and solution.x is not None and np.isfinite(solution.x).all():
+            return BackendSolution(np.asarray(solution.x, dtype=float), "optimal")
+        return BackendSolution(None, "failed")
+
+
+_NATIVE = {
+    "daqp": DaqpBackend,
+    "quadprog": QuadprogBackend,
+    "proxsuite": ProxsuiteBackend,
+}
+
+
+def available_backends() -> list[str]:
+    """Names accepted by ``solver=``: the native fast paths plus qpsolvers' installed solvers."""
+    import qpsolvers
+
+    names = set(qpsolvers.available_solvers) | set(_NATIVE)
+    if "proxqp" not in qpsolvers.available_solvers:
+        names.discard("proxsuite")
+    return sorted(names)
+
+
+def make_backend(solver: str, **settings: Any) -> QPBackend:
+    """Build the backend for ``solver``.
+
+    ``"daqp"``, ``"quadprog"`` and ``"proxsuite"`` get the native adapters (persistent objects
+    for daqp and proxsuite); any other installed qpsolvers name goes through qpsolvers.
+
+    Raises
+    ------
+    ValidationError
+        Unknown or uninstalled solver; the message lists the installed ones.
+    """
+    if not isinstance(solver, str):
+        raise ValidationError("solver", "a solver name (str)", solver)
+    names = available_backends()
+    if solver not in names:
+        raise ValidationError(
+            "solver",
+            f"one of the installed QP solvers {names}",
+            solver,
+            "Check the spelling, or install the solver's Python package.",
+        )
+    native = _NATIVE.get(solver)
+    if native is not None:
+        try:
+            return native(**settings)
+        except TypeError as exc:
+            raise ValidationError(
+                f"solver {solver!r} settings", "valid settings", settings
+            ) from exc
+    return QpsolversBackend(solver, **settings)

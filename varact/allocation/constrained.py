@@ -1,0 +1,192 @@
+"""Shared machinery of the constrained allocators (``qp``, ``hqp``, ``wls``).
+
+A constrained allocator only says how to solve the *convex* problem for given bounds on the
+reduced scaled forces (:meth:`ConstrainedAllocator.convex`); this module adds
+
+- dead zones, by :func:`~varact.allocation.deadzone.branch_and_bound` over that convex solve;
+- lost forces held at zero (the problem removes them from the variables);
+- snapping to bounds, timing, status, and the fallback when the solver fails.
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from dataclasses import dataclass
+from time import perf_counter
+
+import numpy as np
+from numpy.typing import NDArray
+
+from varact._validation import as_finite_float
+from varact.allocation.backends import BackendSolution
+from varact.allocation.base import Allocator
+from varact.allocation.deadzone import branch_and_bound
+from varact.allocation.fallback import fallback_forces
+from varact.allocation.formulation import QPData
+from varact.allocation.problem import AllocationProblem
+from varact.allocation.result import AllocationResult, Status
+from varact.errors import ValidationError
+
+__all__ = ["ConstrainedAllocator", "ConvexSolution", "SolveFailed", "snap"]
+
+Array = NDArray[np.float64]
+
+
+class SolveFailed(Exception):
+    """Raised inside a convex solve when the backend fails (not: is infeasible)."""
+
+
+@dataclass
+class ConvexSolution:
+    """A solution of the convex problem for one set of bounds.
+
+    Attributes
+    ----------
+    x : ndarray
+        Reduced scaled forces.
+    key : tuple of float
+        Objective value(s), compared lexicographically by the dead-zone search.
+    infeasible_tasks : tuple of str
+        Hard tasks that were not attainable.
+    """
+
+    x: Array
+    key: tuple[float, ...]
+    infeasible_tasks: tuple[str, ...] = ()
+
+
+def snap(y: Array, lo: Array, hi: Array, tol: float = 1e-11) -> Array:
+    """Clip ``y`` to the bounds and snap values within ``tol`` of a bound onto it."""
+    y = np.minimum(np.maximum(y, lo), hi)
+    y = np.where(y - lo <= tol, lo, y)
+    return np.where(hi - y <= tol, hi, y)
+
+
+class ConstrainedAllocator(Allocator):
+    """Base of the allocators that respect bounds, rate limits and dead zones.
+
+    Parameters
+    ----------
+    effort
+        Relative effort weight (see :mod:`varact.allocation.formulation`), > 0.
+    dead_zones
+        ``"exact"`` (branch and bound) or ``"ignore"`` (the convex relaxation; the guard's
+        output may then lie inside a dead zone).
+    max_nodes
+        Work bound of the dead-zone search (convex solves).
+    """
+
+    solver_name = "none"
+
+    def __init__(self, *, effort: float = 1e-3, dead_zones: str = "exact", max_nodes: int = 256):
+        super().__init__()
+        value = as_finite_float("effort", effort)
+        if value <= 0:
+            raise ValidationError(
+                "effort", "a relative effort weight > 0 (it makes the solution unique)", effort
+            )
+        self.effort = value
+        if dead_zones not in ("exact", "ignore"):
+            raise ValidationError("dead_zones", "'exact' or 'ignore'", dead_zones)
+        self.dead_zone_mode = dead_zones
+        if isinstance(max_nodes, bool) or not isinstance(max_nodes, (int, np.integer)):
+            raise ValidationError("max_nodes", "an integer >= 1", max_nodes)
+        if max_nodes < 1:
+            raise ValidationError("max_nodes", "an integer >= 1", max_nodes)
+        self.max_nodes = int(max_nodes)
+        self._build_time = 0.0
+        self._solve_time = 0.0
+        self._solves = 0
+
+    # -------------------------------------------------------------- to implement
+    @abstractmethod
+    def convex(self, problem: AllocationProblem, lo_x: Array, hi_x: Array) -> ConvexSolution | None:
+        """Solve the convex problem with bounds ``lo_x <= x <= hi_x``; None if infeasible.
+
+        Raises :class:`SolveFailed` when the backend fails.
+        """
+
+    # -------------------------------------------------------------- helpers
+    def run_backend(self, backend, qp: QPData) -> BackendSolution:
+        """Call ``backend`` on ``qp``, timing it and snapping the solution to the bounds."""
+        start = perf_counter()
+        solution = backend.solve(qp.H, qp.h, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
+        self._solve_time += perf_counter() - start
+        self._solves += 1
+        if solution.x is not None:
+            solution.x = qp.x_from_y(snap(solution.x, qp.lo, qp.hi))
+        return solution
+
+    # -------------------------------------------------------------- solve
+    def solve(self, problem: AllocationProblem) -> AllocationResult:  # noqa: D102
+        self._build_time = 0.0
+        self._solve_time = 0.0
+        self._solves = 0
+        notes = list(problem.notes)
+        status = Status.OPTIMAL
+        info: dict[str, object] = {}
+        nx = problem.free.size
+        try:
+            if nx == 0:
+                solution = ConvexSolution(np.zeros(0), (0.0,))
+            elif problem.has_dead_zones and self.dead_zone_mode == "exact":
+                zones = problem.dead_zones[problem.free] / problem.scale_x
+                outcome = branch_and_bound(
+                    lambda lo, hi: self.convex(problem, lo, hi),
+                    problem.lo_x,
+                    problem.hi_x,
+                    zones,
+                    max_nodes=self.max_nodes,
+                )
+                info["nodes"] = outcome.nodes
+                notes.extend(outcome.notes)
+                solution = outcome.solution
+                if outcome.hit_limit:
+                    status = Status.WORK_LIMIT
+                    notes.append(
+                        f"dead-zone search stopped at its work limit ({self.max_nodes} nodes): "
+                        "best admissible solution found so far"
+                    )
+                if solution is None:
+                    raise SolveFailed("no admissible dead-zone solution found")
+            else:
+                solution = self.convex(problem, problem.lo_x, problem.hi_x)
+                if solution is None:
+                    raise SolveFailed("the convex problem is infeasible")
+        except SolveFailed as exc:
+            self.stats["fallbacks"] += 1
+            forces, which = fallback_forces(problem)
+            notes.append(f"{self.solver_name} failed ({exc}); forces from the fallback ({which})")
+            return AllocationResult(
+                forces,
+                problem,
+                status=Status.FALLBACK,
+                allocator=self.name,
+                solver=self.solver_name,
+                build_time=self._build_time,
+                solve_time=self._solve_time,
+                fallback=which,
+                notes=tuple(notes),
+                info={"solves": self._solves, **info},
+            )
+        if solution.infeasible_tasks:
+            status = Status.worst(status, Status.TASK_INFEASIBLE)
+            notes.append(
+                "not attainable within the limits, closest attainable used: "
+                + ", ".join(solution.infeasible_tasks)
+            )
+        forces = problem.forces_from_scaled(solution.x)
+        info["solves"] = self._solves
+        info["objective"] = solution.key
+        return AllocationResult(
+            forces,
+            problem,
+            status=status,
+            allocator=self.name,
+            solver=self.solver_name,
+            build_time=self._build_time,
+            solve_time=self._solve_time,
+            infeasible_tasks=solution.infeasible_tasks,
+            notes=tuple(notes),
+            info=info,
+        )

@@ -1,0 +1,189 @@
+"""Dead zones: each force is 0 or ``|f_i| >= z_i``, solved by branch and bound.
+
+The feasible set of force ``i`` is the union of up to three *pieces* inside its effective bounds
+``[lo_i, hi_i]``: off ``{0}``, forward ``[max(lo_i, z_i), hi_i]`` and reverse
+``[lo_i, min(hi_i, -z_i)]``. The search starts from the convex relaxation (every force in
+``[lo_i, hi_i]``); at a node whose solution has some force strictly inside its dead zone it
+branches on the deepest such force, one child per remaining piece, nearest piece first (depth
+first), and prunes a node whose relaxed objective is not below the best admissible solution found
+so far (relaxations are lower bounds, so the result is the exact optimum).
+
+Objectives are compared as tuples, lexicographically, with a relative tolerance ``rtol``; a
+single-level allocator uses a 1-tuple, ``hqp`` one entry per level plus its effort.
+
+Bounded work: at most ``max_nodes`` convex solves. When the limit is hit, the best admissible
+solution found is returned (or, if none yet, the first relaxation with each offending force
+moved to its nearest piece and the rest re-solved), and the caller reports status
+``"work_limit"``. Exhaustive enumeration of ``3^n`` piece combinations is what the tests compare
+against for ``n <= 6``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["BranchAndBoundResult", "branch_and_bound", "key_less", "pieces"]
+
+Array = NDArray[np.float64]
+
+
+def key_less(a: tuple[float, ...], b: tuple[float, ...], rtol: float = 1e-9) -> bool:
+    """True when objective tuple ``a`` is lexicographically smaller than ``b`` beyond ``rtol``."""
+    for u, v in zip(a, b, strict=False):
+        tol = rtol * max(abs(u), abs(v)) + 1e-14
+        if u < v - tol:
+            return True
+        if u > v + tol:
+            return False
+    return False
+
+
+def pieces(lo: float, hi: float, z: float) -> list[tuple[float, float]]:
+    """Return the admissible pieces ``(low, high)`` of one force (see the module docstring)."""
+    out: list[tuple[float, float]] = []
+    if lo <= 0.0 <= hi:
+        out.append((0.0, 0.0))
+    a = max(lo, z)
+    if a <= hi:
+        out.append((a, hi))
+    b = min(hi, -z)
+    if lo <= b:
+        out.append((lo, b))
+    return out
+
+
+@dataclass
+class BranchAndBoundResult:
+    """Outcome of :func:`branch_and_bound`.
+
+    Attributes
+    ----------
+    solution : Any
+        The best admissible convex solution (an object with ``x`` and ``key``), or None.
+    nodes : int
+        Convex solves performed.
+    hit_limit : bool
+        True when ``max_nodes`` stopped the search.
+    notes : list of str
+        Remarks (e.g. a force with no admissible piece).
+    """
+
+    solution: Any
+    nodes: int
+    hit_limit: bool
+    notes: list[str] = field(default_factory=list)
+
+
+def branch_and_bound(
+    convex: Callable[[Array, Array], Any],
+    lo: Array,
+    hi: Array,
+    zones: Array,
+    *,
+    max_nodes: int = 256,
+    rtol: float = 1e-9,
+    tol: float = 1e-9,
+) -> BranchAndBoundResult:
+    """Minimise over the dead-zone pieces by branch and bound.
+
+    Parameters
+    ----------
+    convex
+        ``convex(lo, hi)`` solves the convex relaxation with bounds ``lo <= x <= hi`` and returns
+        an object with attributes ``x`` (ndarray) and ``key`` (tuple), or None if infeasible.
+    lo, hi
+        Bounds of the variables (already scaled).
+    zones
+        Dead zone of each variable (same scaling), 0 where none.
+    max_nodes
+        Largest number of convex solves.
+    rtol
+        Relative tolerance of objective comparisons.
+    tol
+        A value counts as outside the dead zone when ``|x| >= z (1 - tol)`` or ``|x| <= tol z``.
+    """
+    notes: list[str] = []
+    lo = lo.copy()
+    hi = hi.copy()
+    dz = np.flatnonzero(zones > 0)
+    piece_lists: dict[int, list[tuple[float, float]]] = {}
+    for i in dz:
+        options = pieces(lo[i], hi[i], zones[i])
+        if not options:
+            # the window lies inside the dead zone: hold the force at the nearest zone edge
+            edge = zones[i] if hi[i] > 0 else -zones[i]
+            lo[i] = hi[i] = 0.0 if lo[i] <= 0 <= hi[i] else edge
+            notes.append(f"force {int(i)}: no admissible value in its window; held at {edge:g}")
+            continue
+        piece_lists[int(i)] = options
+        lo[i] = min(p[0] for p in options)
+        hi[i] = max(p[1] for p in options)
+    candidates = list(piece_lists)
+
+    def offenders(x: Array) -> list[int]:
+        out = []
+        for i in candidates:
+            magnitude = abs(x[i])
+            z = zones[i]
+            if tol * z < magnitude < z * (1 - tol):
+                out.append(i)
+        return out
+
+    best = None
+    first = None
+    nodes = 0
+    stack = [(lo, hi)]
+    hit_limit = False
+    while stack:
+        if nodes >= max_nodes:
+            hit_limit = True
+            break
+        node_lo, node_hi = stack.pop()
+        nodes += 1
+        solution = convex(node_lo, node_hi)
+        if solution is None:
+            continue
+        if first is None:
+            first = (solution, node_lo, node_hi)
+        if best is not None and not key_less(solution.key, best.key, rtol):
+            continue
+        bad = offenders(solution.x)
+        if not bad:
+            best = solution
+            continue
+        x = solution.x
+        depth = {i: min(abs(x[i]), zones[i] - abs(x[i])) for i in bad}
+        branch = max(bad, key=lambda i: depth[i])
+        children = []
+        for low, high in piece_lists[branch]:
+            low = max(low, node_lo[branch])
+            high = min(high, node_hi[branch])
+            if low > high:
+                continue
+            distance = max(low - x[branch], x[branch] - high, 0.0)
+            child_lo = node_lo.copy()
+            child_hi = node_hi.copy()
+            child_lo[branch] = low
+            child_hi[branch] = high
+            children.append((distance, child_lo, child_hi))
+        children.sort(key=lambda c: c[0], reverse=True)  # nearest popped first
+        stack.extend((c[1], c[2]) for c in children)
+    if best is None and first is not None:
+        # rounding heuristic: move each offender to its nearest piece, fix it, re-solve once
+        solution, node_lo, node_hi = first
+        x = solution.x
+        round_lo = node_lo.copy()
+        round_hi = node_hi.copy()
+        for i in offenders(x):
+            low, high = min(piece_lists[i], key=lambda p: max(p[0] - x[i], x[i] - p[1], 0.0))
+            round_lo[i], round_hi[i] = low, high
+        nodes += 1
+        best = convex(round_lo, round_hi)
+        if best is not None and offenders(best.x):
+            best = None
+    return BranchAndBoundResult(best, nodes, hit_limit, notes)

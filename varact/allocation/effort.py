@@ -1,0 +1,52 @@
+"""Effort weights that know thruster efficiency.
+
+A thruster with efficiency ``d_i`` produces ``d_i f_i`` of useful force for a command ``f_i``:
+per unit of useful force it costs ``1 / d_i`` times more than a healthy one. Two weights follow:
+
+- quadratic: ``effort_weight_i = min(1 / d_i^2, cap)``, so a weak thruster is used less;
+- linear (L1): ``effort_linear_i = linear * min(1 / d_i - 1, cap)``, the cost of the *wasted*
+  part, zero for a healthy thruster. A positive L1 weight switches the weak thruster off
+  (exactly 0) as soon as the others can do its work at a smaller total cost: the report's "turn a
+  motor off to save energy" case.
+
+A lost thruster (``d_i = 0``) gets the capped values; the constrained allocators hold it at zero
+anyway.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from varact._validation import as_finite_array, check_nonnegative, check_positive
+from varact.errors import ValidationError
+
+__all__ = ["efficiency_effort"]
+
+
+def efficiency_effort(
+    efficiency: ArrayLike, *, linear: float = 0.0, cap: float = 1e4
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return ``(effort_weight, effort_linear)`` for efficiencies ``d`` in [0, 1].
+
+    Parameters
+    ----------
+    efficiency
+        ``d_i`` per thruster (dimensionless).
+    linear
+        Scale of the L1 weight (dimensionless, relative to the forces' scale), >= 0.
+    cap
+        Largest weight, >= 1.
+    """
+    d = as_finite_array("efficiency", efficiency)
+    if d.ndim != 1 or (d < 0).any() or (d > 1).any():
+        raise ValidationError("efficiency", "a 1-D array of values in [0, 1]", d)
+    linear = check_nonnegative("linear", linear)
+    cap = check_positive("cap", cap)
+    if cap < 1:
+        raise ValidationError("cap", "a value >= 1", cap)
+    with np.errstate(divide="ignore"):
+        inverse = np.where(d > 0, 1.0 / np.where(d > 0, d, 1.0), np.inf)
+    quadratic = np.minimum(inverse * inverse, cap)
+    wasted = np.minimum(inverse - 1.0, cap)
+    return quadratic, linear * wasted

@@ -1,0 +1,193 @@
+"""From an allocation problem to the dense QP the solvers see (building, not solving).
+
+Everything here works in the problem's reduced, scaled variables ``x = f / s`` (lost forces
+removed, ``s`` the force scale, see :meth:`AllocationProblem._prepare_scaled`). The objective is
+
+    J(x) = sum_r rho_r (G_r x - t_r)^2  +  mu sum_i e_i (x_i - xp_i)^2  +  sum_i c_i |x_i|
+
+with ``rho_r`` a factor per task row (its weight times its level's priority weight), ``e`` the
+quadratic effort weights, ``c`` the linear (L1) effort weights and ``mu = effort * h_ref``, where
+``h_ref`` is the mean diagonal of the row-weighted task Hessian: the effort is *relative* to the
+tasks, so multiplying every task row and its target by a constant leaves the solution unchanged.
+
+Hard rows (equalities of ``qp(path="hard")`` and of ``hqp``) become two-sided constraints on the
+normalised rows, ``|G_r x / |G_r| - t_r / |G_r|| <= band``.
+
+The L1 effort is exact: each force with ``c_i > 0`` is split into ``x_i = p_i - q_i`` with
+``p_i, q_i >= 0`` and a negligible ``1e-9`` proximal term on ``p`` and ``q``, so the solvers see
+a smooth strictly convex QP whose solution has ``x_i = 0`` exactly when switching off is optimal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from varact.allocation.problem import AllocationProblem
+
+__all__ = ["QPData", "build_qp", "objective_value", "priority_row_factors"]
+
+Array = NDArray[np.float64]
+
+#: Proximal weight on the split parts of an L1-weighted force (relative to the normalised H).
+SPLIT_PROXIMAL = 1e-9
+
+
+@dataclass
+class QPData:
+    """A dense QP ``min 0.5 y'Hy + h'y, lo <= y <= hi, cl <= C y <= cu`` and how to read it.
+
+    Attributes
+    ----------
+    H, h, lo, hi, C, cl, cu : ndarray
+        The solver data.
+    nx : int
+        Number of reduced scaled force variables ``x``; ``y`` has ``nx`` plus one extra
+        variable per L1-split force.
+    split : ndarray of int
+        Indices (into ``x``) of the split forces; ``y[nx + j]`` is the negative part of
+        ``x[split[j]]``.
+    description : str
+        What the QP is (allocator, stage).
+    """
+
+    H: Array
+    h: Array
+    lo: Array
+    hi: Array
+    C: Array
+    cl: Array
+    cu: Array
+    nx: int
+    split: NDArray[np.intp] = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    description: str = ""
+
+    def x_from_y(self, y: Array) -> Array:
+        """Return the scaled forces ``x`` for a solver solution ``y``."""
+        if not self.split.size:
+            return y
+        x = y[: self.nx].copy()
+        x[self.split] -= y[self.nx :]
+        return x
+
+    def y_bounds(self, lo_x: Array, hi_x: Array) -> tuple[Array, Array]:
+        """Return the bounds on ``y`` for bounds ``lo_x <= x <= hi_x``."""
+        if not self.split.size:
+            return lo_x, hi_x
+        s = self.split
+        lo = np.concatenate((lo_x, np.maximum(-hi_x[s], 0.0)))
+        hi = np.concatenate((hi_x, np.maximum(-lo_x[s], 0.0)))
+        lo[s] = np.maximum(lo_x[s], 0.0)
+        hi[s] = np.maximum(hi_x[s], 0.0)
+        return lo, hi
+
+
+def priority_row_factors(problem: AllocationProblem, gamma: float, levels=None) -> Array:
+    """Return ``rho_r = weight_r * gamma^(L-1-j)`` for the rows of the chosen levels, else 0.
+
+    Parameters
+    ----------
+    problem
+        The problem.
+    gamma
+        Ratio between the weights of consecutive priority levels (>= 1).
+    levels
+        Indices (into ``problem.levels``) of the weighted levels; default all. The most
+        important chosen level gets ``gamma^(L-1)``, the least important 1.
+    """
+    n_levels = len(problem.levels)
+    chosen = list(range(n_levels)) if levels is None else list(levels)
+    powers = np.zeros(n_levels)
+    for rank, j in enumerate(chosen):
+        powers[j] = gamma ** (len(chosen) - 1 - rank)
+    return problem.row_weights * powers[problem.row_levels]
+
+
+def build_qp(
+    problem: AllocationProblem,
+    row_factors: Array,
+    effort: float,
+    *,
+    hard_rows: NDArray[np.intp] | None = None,
+    hard_targets: Array | None = None,
+    band: float = 1e-9,
+    lo_x: Array | None = None,
+    hi_x: Array | None = None,
+    description: str = "",
+) -> QPData:
+    """Build the QP minimising :math:`J` (module docstring), optionally with hard rows.
+
+    Parameters
+    ----------
+    problem
+        The problem (its scaled form).
+    row_factors
+        ``rho_r`` per stacked task row (0 drops the row from the objective).
+    effort
+        Relative effort weight (``mu = effort * h_ref``), > 0.
+    hard_rows, hard_targets
+        Stacked-row indices held as equalities, and the values they must take (default: the
+        targets). Rows must have a non-negligible norm (the caller filters zero rows).
+    band
+        Half-width of the equality band, in normalised row units.
+    lo_x, hi_x
+        Bounds on ``x``; default the problem's effective bounds.
+    description
+        Stored on the result, for inspection.
+    """
+    Gs = problem.Gs
+    t = problem.target
+    mu = effort * problem.h_ref
+    Gw = Gs * row_factors[:, None]
+    H = Gs.T @ Gw
+    H[np.diag_indices_from(H)] += mu * problem.e_x
+    g = -(Gw.T @ t) - mu * (problem.e_x * problem.xp)
+    scale = float(H.diagonal().max()) if H.size else 1.0
+    if scale <= 0:
+        scale = 1.0
+    H /= scale
+    g /= scale
+    lo = problem.lo_x if lo_x is None else lo_x
+    hi = problem.hi_x if hi_x is None else hi_x
+    nx = Gs.shape[1]
+    if hard_rows is not None and len(hard_rows):
+        rows = Gs[hard_rows]
+        norms = np.sqrt((rows * rows).sum(axis=1))
+        C = rows / norms[:, None]
+        goal = (t[hard_rows] if hard_targets is None else hard_targets) / norms
+        cl = goal - band
+        cu = goal + band
+    else:
+        C = np.zeros((0, nx))
+        cl = cu = np.zeros(0)
+    c = problem.c_x
+    if not c.any():
+        return QPData(H, g, lo, hi, C, cl, cu, nx, description=description)
+    split = np.flatnonzero(c > 0)
+    ns = split.size
+    ny = nx + ns
+    Hy = np.zeros((ny, ny))
+    Hy[:nx, :nx] = H
+    cross = -H[:, split]
+    Hy[:nx, nx:] = cross
+    Hy[nx:, :nx] = cross.T
+    Hy[nx:, nx:] = H[np.ix_(split, split)]
+    idx = np.concatenate((split, np.arange(nx, ny)))
+    Hy[idx, idx] += SPLIT_PROXIMAL
+    half_c = 0.5 * c[split] / scale
+    hy = np.concatenate((g, -g[split] + half_c))
+    hy[split] += half_c
+    Cy = np.hstack((C, -C[:, split])) if C.shape[0] else np.zeros((0, ny))
+    data = QPData(Hy, hy, lo, hi, Cy, cl, cu, nx, split, description)
+    data.lo, data.hi = data.y_bounds(lo, hi)
+    return data
+
+
+def objective_value(problem: AllocationProblem, x: Array, row_factors: Array, effort: float):
+    """Return :math:`J(x)` (module docstring) for reduced scaled forces ``x``."""
+    r = problem.Gs @ x - problem.target
+    mu = effort * problem.h_ref
+    dx = x - problem.xp
+    return float(row_factors @ (r * r) + mu * (problem.e_x @ (dx * dx)) + problem.c_x @ np.abs(x))

@@ -1,0 +1,116 @@
+"""``hqp``: strict (lexicographic) priorities, each level minimised in turn.
+
+Level 1's weighted residual is minimised within the bounds; level 2's is minimised among the
+forces that keep level 1 at what it achieved (within a band of ``band`` in normalised row units,
+``1e-9`` by default); and so on; finally the effort is minimised among the forces that keep every
+level. A level that cannot be attained within the limits is reported in ``infeasible_tasks``
+(status ``"task_infeasible"``): the lower levels still get what is left. When every level is
+attainable this is one QP (see :mod:`varact.allocation.staged`).
+
+Residual stages carry a regularisation ``reg * h_ref`` (``1e-8`` relative) so that their
+solution is unique; it moves a level's achieved value by a relative O(reg) only when that level
+is not attainable.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from varact._validation import as_finite_float
+from varact.allocation.backends import make_backend
+from varact.allocation.constrained import ConstrainedAllocator, ConvexSolution, SolveFailed
+from varact.allocation.formulation import QPData, build_qp, objective_value
+from varact.allocation.problem import AllocationProblem
+from varact.allocation.staged import solve_staged
+
+__all__ = ["HierarchicalQP"]
+
+
+class HierarchicalQP(ConstrainedAllocator):
+    """Strict-priority allocator (``hqp``).
+
+    Parameters
+    ----------
+    solver
+        Backend name (default ``"daqp"``).
+    effort
+        Relative effort weight of the final stage, > 0.
+    dead_zones, max_nodes
+        See :class:`~varact.allocation.constrained.ConstrainedAllocator`.
+    band
+        Equality band, normalised row units.
+    reg
+        Relative regularisation of the residual stages.
+    solver_options
+        Settings passed to the backend.
+    """
+
+    name = "hqp"
+
+    def __init__(
+        self,
+        *,
+        solver: str = "daqp",
+        effort: float = 1e-3,
+        dead_zones: str = "exact",
+        max_nodes: int = 256,
+        band: float = 1e-9,
+        reg: float = 1e-8,
+        solver_options: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(effort=effort, dead_zones=dead_zones, max_nodes=max_nodes)
+        self.band = as_finite_float("band", band)
+        self.reg = as_finite_float("reg", reg)
+        self.backend = make_backend(solver, **(solver_options or {}))
+        self.solver_name = self.backend.name
+
+    def reset(self) -> None:  # noqa: D102
+        self.backend = make_backend(self.solver_name)
+
+    def _run(self, qp: QPData):
+        return self.run_backend(self.backend, qp)
+
+    def build(self, problem: AllocationProblem) -> QPData:
+        """Return the optimistic QP: every level as an equality band, minimise the effort."""
+        norms = np.sqrt((problem.Gs**2).sum(axis=1))
+        rows = np.flatnonzero(norms > 1e-12 * max(norms.max(), 1e-300))
+        return build_qp(
+            problem,
+            np.zeros(problem.n_rows),
+            self.effort,
+            hard_rows=rows,
+            band=self.band,
+            description="hqp: every level as an equality band",
+        )
+
+    def convex(self, problem, lo_x, hi_x) -> ConvexSolution | None:  # noqa: D102
+        zero = np.zeros(problem.n_rows)
+        timer = [0.0]
+        outcome = solve_staged(
+            problem,
+            self._run,
+            list(range(len(problem.levels))),
+            zero,
+            self.effort,
+            lo_x,
+            hi_x,
+            band=self.band,
+            reg=self.reg,
+            timer=timer,
+        )
+        self._build_time += timer[0]
+        if outcome.failed:
+            raise SolveFailed(f"{self.solver_name} returned no solution")
+        x = outcome.x
+        r = problem.Gs @ x - problem.target
+        weighted = problem.row_weights * r * r
+        key = tuple(float(weighted[rows].sum()) for rows in problem.level_rows)
+        key += (objective_value(problem, x, zero, self.effort),)
+        names = tuple(
+            t.name
+            for t in problem.tasks
+            if problem.levels.index(t.priority) in outcome.infeasible_levels
+        )
+        return ConvexSolution(x, key, names)

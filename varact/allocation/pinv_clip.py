@@ -1,0 +1,52 @@
+"""``pinv-clip``: the report's pseudo-inverse clipped to the bounds (what a naive user does).
+
+Forces from :class:`~varact.allocation.pinv_zeta.PinvZeta` are clipped to the effective bounds
+(saturation and rate limit); a force left inside its dead zone is moved to the nearest admissible
+value (0 or the edge of the zone). Nothing is redistributed, so the tasks are generally missed
+when a force saturates.
+"""
+
+from __future__ import annotations
+
+from time import perf_counter
+
+import numpy as np
+
+from varact.allocation.base import Allocator
+from varact.allocation.fallback import respect_dead_zones
+from varact.allocation.pinv_zeta import PinvZeta
+from varact.allocation.problem import AllocationProblem
+from varact.allocation.result import AllocationResult
+
+__all__ = ["PinvClip"]
+
+
+class PinvClip(Allocator):
+    """``pinv-zeta`` followed by clipping.
+
+    Parameters
+    ----------
+    rank_tol
+        Relative tolerance of the rank test (as for ``pinv-zeta``).
+    """
+
+    name = "pinv-clip"
+
+    def __init__(self, *, rank_tol: float = 1e-9) -> None:
+        super().__init__()
+        self._pinv = PinvZeta(rank_tol=rank_tol)
+
+    def solve(self, problem: AllocationProblem) -> AllocationResult:  # noqa: D102
+        start = perf_counter()
+        raw = self._pinv.solve(problem)
+        forces = np.minimum(np.maximum(raw.forces, problem.lo), problem.hi)
+        if problem.has_dead_zones:
+            forces = respect_dead_zones(problem, forces)
+        return AllocationResult(
+            forces,
+            problem,
+            allocator=self.name,
+            solve_time=perf_counter() - start,
+            notes=raw.notes,
+            info=raw.info,
+        )

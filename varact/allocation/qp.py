@@ -1,0 +1,146 @@
+"""``qp``: the prioritised weighted QP, any backend.
+
+Weighted mode (default) minimises, over the forces within the effective bounds,
+
+    sum_levels gamma^(L-1-j) sum_rows w_r (G_r f - t_r)^2  +  effort terms
+
+(:mod:`varact.allocation.formulation`): one QP per control step. With ``path="hard"`` the
+priority-1 tasks are equalities when attainable, and otherwise the closest attainable values
+(status ``"task_infeasible"``), the other levels weighted below them
+(:mod:`varact.allocation.staged`). The effort (``effort > 0``) makes the solution unique and
+continuous in the data.
+
+Backends: ``solver="daqp"`` (default, a persistent ``daqp.Model`` updated between steps, warm-
+started from the previous active set), ``"quadprog"``, ``"proxsuite"`` (a persistent dense
+ProxQP object), or any solver installed for qpsolvers (``"osqp"``, ``"clarabel"``, ...), see
+:mod:`varact.allocation.backends`.
+"""
+
+from __future__ import annotations
+
+from time import perf_counter
+from typing import Any
+
+import numpy as np
+
+from varact._validation import as_finite_float
+from varact.allocation.backends import make_backend
+from varact.allocation.constrained import ConstrainedAllocator, ConvexSolution, SolveFailed
+from varact.allocation.formulation import (
+    QPData,
+    build_qp,
+    objective_value,
+    priority_row_factors,
+)
+from varact.allocation.problem import AllocationProblem
+from varact.allocation.staged import solve_staged
+from varact.errors import ValidationError
+
+__all__ = ["PrioritisedQP"]
+
+
+class PrioritisedQP(ConstrainedAllocator):
+    """Prioritised weighted QP allocator (``qp``).
+
+    Parameters
+    ----------
+    solver
+        Backend name (see :func:`varact.allocation.backends.available_backends`).
+    gamma
+        Weight ratio between consecutive priority levels (>= 1).
+    path
+        ``"weighted"`` or ``"hard"`` (priority-1 tasks as equalities when attainable).
+    effort
+        Relative effort weight, > 0.
+    dead_zones, max_nodes
+        See :class:`~varact.allocation.constrained.ConstrainedAllocator`.
+    band
+        Equality band of hard tasks, in normalised row units.
+    solver_options
+        Settings passed to the backend (e.g. ``{"eps_abs": 1e-9}`` for osqp).
+    """
+
+    name = "qp"
+
+    def __init__(
+        self,
+        *,
+        solver: str = "daqp",
+        gamma: float = 1e3,
+        path: str = "weighted",
+        effort: float = 1e-3,
+        dead_zones: str = "exact",
+        max_nodes: int = 256,
+        band: float = 1e-9,
+        solver_options: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(effort=effort, dead_zones=dead_zones, max_nodes=max_nodes)
+        value = as_finite_float("gamma", gamma)
+        if value < 1:
+            raise ValidationError("gamma", "a weight ratio >= 1", gamma)
+        self.gamma = value
+        if path not in ("weighted", "hard"):
+            raise ValidationError("path", "'weighted' or 'hard'", path)
+        self.path = path
+        self.band = as_finite_float("band", band)
+        self.backend = make_backend(solver, **(solver_options or {}))
+        self.solver_name = self.backend.name
+
+    def reset(self) -> None:  # noqa: D102
+        self.backend = make_backend(self.solver_name)
+
+    def _run(self, qp: QPData):
+        return self.run_backend(self.backend, qp)
+
+    def factors(self, problem: AllocationProblem) -> np.ndarray:
+        """Row factors of the weighted objective (0 on priority-1 rows when ``path="hard"``)."""
+        if self.path == "hard" and len(problem.levels) >= 1:
+            return priority_row_factors(problem, self.gamma, range(1, len(problem.levels)))
+        return priority_row_factors(problem, self.gamma)
+
+    def build(self, problem: AllocationProblem) -> QPData:
+        """Return the QP solved for ``problem`` (the optimistic one in hard mode)."""
+        factors = self.factors(problem)
+        if self.path == "hard":
+            rows = np.arange(problem.level_rows[0].start, problem.level_rows[0].stop)
+            norms = np.sqrt((problem.Gs[rows] ** 2).sum(axis=1))
+            rows = rows[norms > 1e-12 * max(norms.max(), 1e-300)]
+            return build_qp(
+                problem,
+                factors,
+                self.effort,
+                hard_rows=rows,
+                band=self.band,
+                description="qp hard: priority 1 as equalities",
+            )
+        return build_qp(problem, factors, self.effort, description="qp weighted")
+
+    def convex(self, problem, lo_x, hi_x) -> ConvexSolution | None:  # noqa: D102
+        factors = self.factors(problem)
+        if self.path == "weighted":
+            start = perf_counter()
+            qp = build_qp(problem, factors, self.effort, lo_x=lo_x, hi_x=hi_x)
+            self._build_time += perf_counter() - start
+            solution = self._run(qp)
+            if solution.status == "failed":
+                raise SolveFailed(f"{self.solver_name} returned no solution")
+            if not solution.ok:
+                return None
+            x = solution.x
+            return ConvexSolution(x, (objective_value(problem, x, factors, self.effort),))
+        timer = [0.0]
+        outcome = solve_staged(
+            problem, self._run, [0], factors, self.effort, lo_x, hi_x, band=self.band, timer=timer
+        )
+        self._build_time += timer[0]
+        if outcome.failed:
+            raise SolveFailed(f"{self.solver_name} returned no solution")
+        x = outcome.x
+        top = problem.level_rows[0]
+        r = problem.Gs[top] @ x - problem.target[top]
+        key = (
+            float(problem.row_weights[top] @ (r * r)),
+            objective_value(problem, x, factors, self.effort),
+        )
+        names = tuple(t.name for t in problem.tasks if t.priority == problem.levels[0])
+        return ConvexSolution(x, key, names if outcome.infeasible_levels else ())
