@@ -1,0 +1,179 @@
+"""Law C (report eq. 15): speed and course through the sideslip, optional orientation.
+
+For a vehicle with at least two working, non-colinear thrusters (condition 13) the velocity
+direction can be steered directly, so ``psi`` obeys the first-order law (eq. 14)
+``psi_dot = delta_dot + k_psi (delta - psi)``. With ``psi = theta_m + beta - theta_c``:
+
+- speed: ``nu_dot_d = nu_ref_dot + k_nu (nu_ref - nu)``
+- course: ``beta_dot_d = delta_dot + k_psi (delta - psi) - r + kappa s_dot``
+- orientation (optional, rank-3 actuation):
+  ``r_dot_d = th_dd + k1 (th_d - r) + k0 (th - theta_m)``
+
+The tasks are rows of ``T(beta) = blockdiag(R(beta)^T, 1)`` acting on the body accelerations:
+``[cos b, sin b, 0] nu_dot_body = nu_dot`` and ``[-sin b, cos b, 0] nu_dot_body = nu beta_dot``.
+
+Behaviour as nu -> 0: the course row's target ``nu beta_dot_d`` goes to zero with the speed, so
+the allocation problem stays bounded (no 1/nu). Below ``min_speed`` the sideslip is undefined;
+the law then takes ``beta`` as the wanted course direction in the body frame,
+``theta_c + delta - theta_m`` (so ``psi = delta``) and the speed task accelerates the vehicle
+straight along it. Since ``nu_ref > 0``, ``nu_dot_d > 0`` whenever ``nu < nu_ref``: with exact
+tracking ``nu(t) = nu_ref - (nu_ref - nu0) exp(-k_nu t) > 0`` for t > 0. The speed is strictly
+positive by construction.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from varact._validation import as_finite_float, check_nonnegative, check_positive
+from varact.errors import ValidationError
+from varact.guidance._state import unpack_state
+from varact.guidance.approach import ApproachAngle
+from varact.guidance.frenet import target_acceleration, wrap_angle
+from varact.guidance.orientation import OrientationContext, OrientationTarget
+from varact.guidance.speed import SpeedReference, as_speed_reference
+from varact.guidance.tasks import Task, TaskStack
+from varact.guidance.virtual_target import VirtualTarget
+
+__all__ = ["LawC"]
+
+_YAW_ROW = np.array([[0.0, 0.0, 1.0]])
+_YAW_ROW.setflags(write=False)
+
+
+class LawC:
+    """Law C of the source report (eq. 15) as a task stack.
+
+    Parameters
+    ----------
+    target
+        The path with its virtual-target law.
+    speed
+        Speed reference [m/s] (number or :class:`SpeedReference`), default 1.
+    k_nu
+        Speed gain [1/s] (default 2).
+    k_psi
+        Course gain [1/s] (default 2).
+    approach
+        Approach angle (default ``ApproachAngle()``: theta_a = pi/2, k_delta = 1).
+    orientation
+        Optional orientation target (:class:`FixedHeading`, :class:`FacePoint`,
+        :class:`AlongPath`); without one there is no orientation task.
+    k1, k0
+        Orientation gains [1/s, 1/s^2] (default 2 and 1), both > 0.
+    min_speed
+        Below this speed [m/s] the sideslip is replaced by the wanted course (default 1e-3).
+    weights
+        Weights of the ``speed``, ``course`` and ``orientation`` tasks (default all 1).
+    """
+
+    name = "C"
+
+    def __init__(
+        self,
+        target: VirtualTarget,
+        speed: float | SpeedReference = 1.0,
+        k_nu: float = 2.0,
+        k_psi: float = 2.0,
+        approach: ApproachAngle | None = None,
+        orientation: OrientationTarget | None = None,
+        k1: float = 2.0,
+        k0: float = 1.0,
+        min_speed: float = 1e-3,
+        weights: tuple[float, float, float] = (1.0, 1.0, 1.0),
+    ):
+        if not isinstance(target, VirtualTarget):
+            raise ValidationError("target", "a VirtualTarget", target)
+        if orientation is not None and not isinstance(orientation, OrientationTarget):
+            raise ValidationError("orientation", "an OrientationTarget or None", orientation)
+        self.target = target
+        self.speed = as_speed_reference(speed)
+        self.k_nu = check_positive("k_nu", k_nu)
+        self.k_psi = check_positive("k_psi", k_psi)
+        self.approach = approach if approach is not None else ApproachAngle()
+        if not isinstance(self.approach, ApproachAngle):
+            raise ValidationError("approach", "an ApproachAngle", approach)
+        self.orientation = orientation
+        self.k1 = check_positive("k1", k1)
+        self.k0 = check_positive("k0", k0)
+        self.min_speed = check_nonnegative("min_speed", min_speed)
+        if len(weights) != 3:
+            raise ValidationError("weights", "three positive weights (speed, course, orientation)",
+                                  weights)
+        self.weights = tuple(check_positive(f"weights[{i}]", w) for i, w in enumerate(weights))
+
+    def tasks(self, t: float, state: ArrayLike, s: float, orientation: bool = True) -> TaskStack:
+        """Evaluate the law.
+
+        Parameters
+        ----------
+        t
+            Time [s].
+        state
+            Vehicle state ``[x, y, theta_m, u, v, r]``.
+        s
+            Virtual-target arc length [m].
+        orientation
+            Include the orientation task (when the law has a target). The selector turns it
+            off when the actuation has rank 2: the path then uses all of it.
+
+        Returns
+        -------
+        TaskStack
+            ``speed`` and ``course`` at priority 1, ``orientation`` at priority 2.
+        """
+        t = as_finite_float("t", t)
+        x, y, theta_m, u, v, r = unpack_state(state)
+        errors = self.target.errors(state, s)
+        nu = errors.nu
+        delta, delta_dot, _ = self.approach.rates(errors.y1, errors.y1_dot)
+        if nu < self.min_speed or nu == 0.0:
+            beta = wrap_angle(errors.theta_c + delta - theta_m)
+            psi = delta
+        else:
+            beta = errors.beta
+            psi = errors.psi
+        nu_ref, nu_ref_dot, _ = self.speed(t)
+        nu_dot_d = nu_ref_dot + self.k_nu * (nu_ref - nu)
+        psi_dot_d = delta_dot + self.k_psi * wrap_angle(delta - psi)
+        theta_c_dot = errors.kappa * errors.s_dot
+        beta_dot_d = psi_dot_d - r + theta_c_dot
+        cb = math.cos(beta)
+        sb = math.sin(beta)
+        w_speed, w_course, w_orient = self.weights
+        tasks = [
+            Task("speed", np.array([[cb, sb, 0.0]]), np.array([nu_dot_d]), 1, w_speed),
+            Task("course", np.array([[-sb, cb, 0.0]]), np.array([nu * beta_dot_d]), 1, w_course),
+        ]
+        info: dict[str, float] = {
+            "delta": delta, "delta_dot": delta_dot, "nu_ref": nu_ref,
+            "nu_dot_d": nu_dot_d, "beta_dot_d": beta_dot_d, "psi_dot_d": psi_dot_d,
+        }
+        if orientation and self.orientation is not None:
+            s_ddot = 0.0 if errors.at_end else target_acceleration(
+                nu, nu_dot_d, psi, psi_dot_d, errors.s1_dot, self.target.k_s)
+            theta_c_ddot = errors.dkappa * errors.s_dot ** 2 + errors.kappa * s_ddot
+            course = theta_m + beta
+            course_rate = r + beta_dot_d
+            cc, sc = math.cos(course), math.sin(course)
+            context = OrientationContext(
+                t, x, y, theta_m, r,
+                nu * cc, nu * sc,
+                nu_dot_d * cc - nu * course_rate * sc, nu_dot_d * sc + nu * course_rate * cc,
+                errors.theta_c, theta_c_dot, theta_c_ddot,
+            )
+            theta_d, theta_d_dot, theta_d_ddot = self.orientation.reference(context)
+            r_dot_d = (theta_d_ddot + self.k1 * (theta_d_dot - r)
+                       + self.k0 * wrap_angle(theta_d - theta_m))
+            tasks.append(Task("orientation", _YAW_ROW, np.array([r_dot_d]), 2, w_orient))
+            info["theta_d"] = theta_d
+            info["r_dot_d"] = r_dot_d
+        finished = errors.at_end and self.target.end == "stop"
+        return TaskStack(tuple(tasks), self.name, errors, finished, info)
+
+    def __repr__(self) -> str:
+        return (f"LawC({self.target!r}, speed={self.speed!r}, k_nu={self.k_nu:g}, "
+                f"k_psi={self.k_psi:g}, orientation={self.orientation!r})")

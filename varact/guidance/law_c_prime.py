@@ -1,0 +1,332 @@
+"""Law C' (report eq. 29, after Lapierre and Soetanto 2007): go forward and turn.
+
+With only colinear working thrusters (forward axis ``rho`` at body angle ``alpha``) the
+sideslip cannot be commanded; the course is steered through the yaw instead, with the
+second-order law ``psi_dd = delta_dd + k1 (delta_dot - psi_dot) + k0 (delta - psi)``:
+
+- speed along rho: ``u_rho_dot_d = u_ref_dot + k_u (u_ref - u_rho)``,
+  ``u_rho = [cos a, sin a] (u, v)``
+- course: ``r_dot = theta_c_dd - beta_dd + delta_dd + k1 (delta_dot - psi_dot) + k0 (delta - psi)``
+
+``beta_dd`` is a measurement the dynamics must provide. The thrusters produce no force across
+rho, so with ``w = (-sin a, cos a, 0)`` (the left null space of the actuation matrix) the body
+accelerations satisfy three linear equations, ``E nu_dot = (u_rho_dot_d, r_dot, -w.n)`` with
+``E = [[cos a, sin a, 0], [0, 0, 1], w^T M]``. Differentiating once,
+``E nu_dd = (u_rho_dd_d, r_dd, -w^T J_n nu_dot)`` with ``J_n = dn/d(u, v, r)``. When ``w^T M``
+has no yaw component (no sway-yaw coupling in M along w), ``u_dot`` and ``v_dot`` do not depend
+on ``r_dot``, ``u_dd`` and ``v_dd`` do not depend on ``r_dd``, and ``beta_dd`` is affine in
+``r_dot``: ``beta_dd = b0 + b1 r_dot``. The law is then the scalar linear equation
+``(1 + b1) r_dot = theta_c_dd - b0 + delta_dd + k1 (delta_dot - psi_dot) + k0 (delta - psi)``,
+solved exactly. For the AUV of Lapierre and Soetanto with ``alpha = 0``,
+``1 + b1 = 1 - (m_ur / m_v) cos^2 beta``, the factor of the paper: it needs ``m_ur / m_v < 1``
+(a preferential direction). For a frictionless symmetric rigid body it is ``sin^2(beta - alpha)``,
+zero when moving along the forward axis: C' cannot work there and the law says so.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from varact._validation import as_finite_float, check_positive
+from varact.errors import LawUnavailableError, ValidationError
+from varact.guidance._state import unpack_state
+from varact.guidance.approach import ApproachAngle
+from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
+from varact.guidance.speed import SpeedReference, as_speed_reference
+from varact.guidance.tasks import Task, TaskStack
+from varact.guidance.virtual_target import VirtualTarget
+
+__all__ = ["ForwardTurnModel", "LawCPrime", "preferential_direction_factor"]
+
+_YAW_ROW = np.array([[0.0, 0.0, 1.0]])
+_YAW_ROW.setflags(write=False)
+
+
+class ForwardTurnModel:
+    """The body accelerations of a vehicle that pushes only along ``alpha`` and turns.
+
+    Parameters
+    ----------
+    dynamics
+        Any object with ``M`` (3 x 3), ``bias(state)`` and ``bias_jacobian(state)``
+        (:class:`varact.plant.Dynamics`).
+    forward_axis
+        ``alpha`` [rad], the body angle of the thrust direction.
+
+    Raises
+    ------
+    LawUnavailableError
+        When ``M`` couples the lateral (across-rho) direction with yaw: then ``r_dd`` enters
+        ``beta_dd`` and the C' relation is no longer an algebraic equation in ``r_dot``.
+    """
+
+    def __init__(self, dynamics: object, forward_axis: float):
+        for attribute in ("M", "bias", "bias_jacobian"):
+            if not hasattr(dynamics, attribute):
+                raise ValidationError("dynamics", "a dynamics model with M, bias(state) and "
+                                      "bias_jacobian(state)", dynamics)
+        self.dynamics = dynamics
+        self.alpha = as_finite_float("forward_axis", forward_axis)
+        M = np.asarray(dynamics.M, dtype=float)
+        c, s = math.cos(self.alpha), math.sin(self.alpha)
+        self.w = np.array([-s, c, 0.0])
+        lateral = self.w @ M
+        scale = float(np.abs(M).max())
+        if abs(lateral[2]) > 1e-9 * scale:
+            raise LawUnavailableError(
+                f"law C' is unavailable for this model: its inertia matrix couples the lateral "
+                f"direction (across the forward axis alpha = {self.alpha:.4g} rad) with yaw "
+                f"(w^T M e_r = {lateral[2]:.4g}), so r_ddot enters beta_ddot and the C' course "
+                f"law is a differential, not algebraic, equation in r_dot. Use a model with no "
+                f"sway-yaw inertia coupling (x_g = 0, no Y_rdot/N_vdot added mass), or refer "
+                f"the motion to the point where the coupling vanishes."
+            )
+        E = np.array([[c, s, 0.0], [0.0, 0.0, 1.0], lateral])
+        if abs(np.linalg.det(E)) <= 1e-12 * scale:
+            raise LawUnavailableError(
+                "law C' is unavailable for this model: the lateral inertia w^T M is parallel "
+                "to the forward axis, so the lateral acceleration is not determined")
+        self.E_inv = np.linalg.inv(E)
+        self._uv_from_task = self.E_inv[:2, :].copy()
+
+    def accelerations(self, state: ArrayLike, forward_acceleration: float,
+                      forward_jerk: float) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                    NDArray[np.float64], NDArray[np.float64]]:
+        """Body accelerations and their rates as affine functions of ``r_dot``.
+
+        Returns
+        -------
+        nu_dot_0, nu_dot_1, uv_dd_0, uv_dd_1
+            ``nu_dot = nu_dot_0 + nu_dot_1 r_dot`` (3,) and
+            ``(u_dd, v_dd) = uv_dd_0 + uv_dd_1 r_dot`` (2,).
+        """
+        bias = np.asarray(self.dynamics.bias(state), dtype=float)
+        jacobian = np.asarray(self.dynamics.bias_jacobian(state), dtype=float)
+        E_inv = self.E_inv
+        nu_dot_0 = E_inv @ np.array([forward_acceleration, 0.0, -float(self.w @ bias)])
+        nu_dot_1 = E_inv[:, 1]
+        lateral_jacobian = self.w @ jacobian
+        uv_dd_0 = self._uv_from_task @ np.array(
+            [forward_jerk, 0.0, -float(lateral_jacobian @ nu_dot_0)])
+        uv_dd_1 = self._uv_from_task[:, 2] * -float(lateral_jacobian @ nu_dot_1)
+        return nu_dot_0, nu_dot_1, uv_dd_0, uv_dd_1
+
+    def factor(self, state: ArrayLike, forward_acceleration: float = 0.0) -> float:
+        """The coefficient ``1 + d beta_dd / d r_dot`` of the C' equation at ``state``."""
+        u, v = float(state[3]), float(state[4])
+        nu2 = u * u + v * v
+        if nu2 == 0.0:
+            raise ValidationError("state", "a moving vehicle (nu > 0)", state)
+        _, _, _, uv_dd_1 = self.accelerations(state, forward_acceleration, 0.0)
+        return 1.0 + (u * uv_dd_1[1] - v * uv_dd_1[0]) / nu2
+
+
+def preferential_direction_factor(dynamics: object, forward_axis: float,
+                                  state: ArrayLike) -> float:
+    """Return ``1 + d beta_dd / d r_dot`` for a forward-and-turn vehicle at ``state``.
+
+    C' divides by it. For :class:`varact.plant.LapierreAUV` with ``forward_axis = 0`` it is
+    ``1 - (m_ur / m_v) cos^2 beta``; for a frictionless symmetric rigid body
+    ``sin^2(beta - alpha)``.
+    """
+    return ForwardTurnModel(dynamics, forward_axis).factor(np.asarray(state, dtype=float))
+
+
+class LawCPrime:
+    """Law C' (eq. 29) as a task stack, for colinear thrusters along ``forward_axis``.
+
+    Parameters
+    ----------
+    target
+        The path with its virtual-target law.
+    dynamics
+        The vehicle's dynamics model (``M``, ``bias``, ``bias_jacobian``).
+    forward_axis
+        Body angle ``alpha`` [rad] of the forward axis rho (the selector finds it).
+    speed
+        Reference for the speed along rho [m/s], > 0 (default 1).
+    k_u
+        Forward-speed gain [1/s] (default 2).
+    k1, k0
+        Course gains [1/s, 1/s^2], > 0 (``X^2 + k1 X + k0`` Hurwitz); default 2 and 1.
+    approach
+        Approach angle (default ``ApproachAngle()``).
+    min_speed
+        Below this speed [m/s] the sideslip and its derivatives are undefined; the course task
+        then turns the forward axis towards the wanted course ``theta_c + delta`` with the same
+        gains (default 0.05).
+    factor_tolerance
+        Smallest acceptable preferential-direction factor (default 0.05); closer to zero the
+        law raises :class:`~varact.errors.LawUnavailableError` rather than dividing by it.
+    weights
+        Weights of the ``speed`` and ``course`` tasks (default 1, 1).
+
+    Raises
+    ------
+    LawUnavailableError
+        At construction if the model has no preferential direction: the factor, probed moving
+        along rho at the reference speed with sideslips up to 60 deg from it, is below
+        ``factor_tolerance`` (frictionless symmetric rigid body, ``m_ur / m_v >= 1``), or if M
+        couples sway and yaw (see :class:`ForwardTurnModel`).
+    """
+
+    name = "C'"
+
+    def __init__(
+        self,
+        target: VirtualTarget,
+        dynamics: object,
+        forward_axis: float = 0.0,
+        speed: float | SpeedReference = 1.0,
+        k_u: float = 2.0,
+        k1: float = 2.0,
+        k0: float = 1.0,
+        approach: ApproachAngle | None = None,
+        min_speed: float = 0.05,
+        factor_tolerance: float = 0.05,
+        weights: tuple[float, float] = (1.0, 1.0),
+    ):
+        if not isinstance(target, VirtualTarget):
+            raise ValidationError("target", "a VirtualTarget", target)
+        self.target = target
+        self.speed = as_speed_reference(speed)
+        self.k_u = check_positive("k_u", k_u)
+        self.k1 = check_positive("k1", k1)
+        self.k0 = check_positive("k0", k0)
+        self.approach = approach if approach is not None else ApproachAngle()
+        if not isinstance(self.approach, ApproachAngle):
+            raise ValidationError("approach", "an ApproachAngle", approach)
+        self.min_speed = check_positive("min_speed", min_speed)
+        self.factor_tolerance = check_positive("factor_tolerance", factor_tolerance)
+        if len(weights) != 2:
+            raise ValidationError("weights", "two positive weights (speed, course)", weights)
+        self.weights = tuple(check_positive(f"weights[{i}]", w) for i, w in enumerate(weights))
+        self.dynamics = dynamics
+        self.model = ForwardTurnModel(dynamics, forward_axis)
+        self._check_preferential_direction()
+
+    @property
+    def forward_axis(self) -> float:
+        """``alpha`` [rad]."""
+        return self.model.alpha
+
+    def with_forward_axis(self, forward_axis: float) -> LawCPrime:
+        """A copy of this law for another forward axis (same gains)."""
+        return LawCPrime(self.target, self.dynamics, forward_axis, self.speed, self.k_u,
+                         self.k1, self.k0, self.approach, self.min_speed, self.factor_tolerance,
+                         self.weights)
+
+    def _check_preferential_direction(self) -> None:
+        speed = self.speed(0.0)[0]
+        alpha = self.model.alpha
+        worst = math.inf
+        worst_angle = 0.0
+        for slip in np.radians(np.linspace(-60.0, 60.0, 13)):
+            angle = alpha + slip
+            state = np.array([0.0, 0.0, 0.0, speed * math.cos(angle), speed * math.sin(angle),
+                              0.0])
+            value = self.model.factor(state)
+            if value < worst:
+                worst, worst_angle = value, float(slip)
+        if worst < self.factor_tolerance:
+            ratio = ""
+            dynamics = self.dynamics
+            if hasattr(dynamics, "m_ur") and hasattr(dynamics, "m_v"):
+                ratio = f" (here m_ur/m_v = {dynamics.m_ur / dynamics.m_v:.3g})"
+            raise LawUnavailableError(
+                "law C' cannot work with this model: it has no preferential direction of motion. "
+                "C' steers the course through the yaw and must predict beta_ddot, which depends "
+                "on r_dot through the dynamics; the equation r_dot (1 + d beta_dd/d r_dot) = ... "
+                f"has a factor {worst:.3g} (< {self.factor_tolerance:g}) when moving "
+                f"{math.degrees(worst_angle):.0f} deg from the forward axis at {speed:g} m/s, so "
+                "turning does not change the course there (the vehicle slips sideways as easily "
+                "as it goes forward). This happens for a frictionless symmetric rigid body "
+                "(factor sin^2(beta - alpha)) and for the Lapierre AUV when m_ur/m_v >= 1"
+                f"{ratio}. Use a model with sway harder than surge, or actuation for law C."
+            )
+
+    def tasks(self, t: float, state: ArrayLike, s: float) -> TaskStack:
+        """Evaluate the law.
+
+        Returns
+        -------
+        TaskStack
+            ``speed`` (row ``[cos a, sin a, 0]``) and ``course`` (row ``[0, 0, 1]``), both
+            priority 1. ``info`` holds ``beta_dot``, ``beta_ddot`` (at the returned r_dot),
+            ``factor``, ``psi_dot``, ``delta``, ``delta_dot``, ``delta_ddot``.
+
+        Raises
+        ------
+        LawUnavailableError
+            If the factor falls below ``factor_tolerance`` at this state.
+        """
+        t = as_finite_float("t", t)
+        x, y, theta_m, u, v, r = unpack_state(state)
+        errors = self.target.errors(state, s)
+        alpha = self.model.alpha
+        ca, sa = math.cos(alpha), math.sin(alpha)
+        u_ref, u_ref_dot, u_ref_ddot = self.speed(t)
+        u_rho = ca * u + sa * v
+        forward = u_ref_dot + self.k_u * (u_ref - u_rho)
+        forward_jerk = u_ref_ddot - self.k_u * forward
+        nu = errors.nu
+        delta, delta_dot, _ = self.approach.rates(errors.y1, errors.y1_dot)
+        w_speed, w_course = self.weights
+        speed_task = Task("speed", np.array([[ca, sa, 0.0]]), np.array([forward]), 1, w_speed)
+        finished = errors.at_end and self.target.end == "stop"
+        if nu < self.min_speed:
+            heading_d = errors.theta_c + delta - alpha
+            r_dot = -self.k1 * r + self.k0 * wrap_angle(heading_d - theta_m)
+            course = Task("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
+            return TaskStack((speed_task, course), self.name, errors, finished,
+                             {"delta": delta, "delta_dot": delta_dot, "low_speed": True})
+        state_array = np.array([x, y, theta_m, u, v, r])
+        nu_dot_0, nu_dot_1, uv_dd_0, uv_dd_1 = self.model.accelerations(
+            state_array, forward, forward_jerk)
+        u_dot, v_dot = float(nu_dot_0[0]), float(nu_dot_0[1])  # independent of r_dot
+        nu2 = nu * nu
+        nu_dot = (u * u_dot + v * v_dot) / nu
+        beta_dot = (u * v_dot - v * u_dot) / nu2
+        psi = errors.psi
+        psi_dot = r + beta_dot - errors.kappa * errors.s_dot
+        # beta_dd = N_dot / nu^2 - N D_dot / nu^4, N = u v_dot - v u_dot, D = nu^2
+        numerator = u * v_dot - v * u_dot
+        d_dot = 2.0 * (u * u_dot + v * v_dot)
+        b0 = (u * uv_dd_0[1] - v * uv_dd_0[0]) / nu2 - numerator * d_dot / (nu2 * nu2)
+        b1 = (u * uv_dd_1[1] - v * uv_dd_1[0]) / nu2
+        if errors.at_end:
+            s_ddot = 0.0
+        else:
+            s_ddot = target_acceleration(nu, nu_dot, psi, psi_dot, errors.s1_dot,
+                                         self.target.k_s)
+        theta_c_ddot = errors.dkappa * errors.s_dot ** 2 + errors.kappa * s_ddot
+        _, y1_ddot = error_accelerations(
+            nu, nu_dot, psi, psi_dot, errors.s1, errors.y1, errors.s1_dot, errors.y1_dot,
+            errors.kappa, errors.dkappa, errors.s_dot, s_ddot)
+        _, _, delta_ddot = self.approach.rates(errors.y1, errors.y1_dot, y1_ddot)
+        factor = 1.0 + b1
+        if factor < self.factor_tolerance:
+            raise LawUnavailableError(
+                f"law C' lost its preferential direction at this state: the factor "
+                f"1 + d beta_dd/d r_dot = {factor:.3g} < {self.factor_tolerance:g} "
+                f"(beta = {math.degrees(errors.beta):.1f} deg, nu = {nu:.3g} m/s), so the course "
+                f"cannot be steered through the yaw")
+        rhs = (theta_c_ddot - b0 + delta_ddot + self.k1 * (delta_dot - psi_dot)
+               + self.k0 * wrap_angle(delta - psi))
+        r_dot = float(rhs / factor)
+        b0, b1, factor = float(b0), float(b1), float(factor)
+        course = Task("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
+        info = {
+            "delta": delta, "delta_dot": delta_dot, "delta_ddot": delta_ddot,
+            "beta_dot": beta_dot, "beta_ddot": b0 + b1 * r_dot, "factor": factor,
+            "psi_dot": psi_dot, "nu_dot": nu_dot, "u_rho_dot_d": forward, "r_dot_d": r_dot,
+            "low_speed": False,
+        }
+        return TaskStack((speed_task, course), self.name, errors, finished, info)
+
+    def __repr__(self) -> str:
+        return (f"LawCPrime({self.target!r}, forward_axis={self.forward_axis:g}, "
+                f"speed={self.speed!r}, k_u={self.k_u:g}, k1={self.k1:g}, k0={self.k0:g})")

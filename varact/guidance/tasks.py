@@ -1,0 +1,155 @@
+"""Guidance output: tasks on the body accelerations, ordered by priority.
+
+A :class:`Task` asks that ``S nu_dot_body = target`` where ``nu_dot_body = (u_dot, v_dot,
+r_dot)`` [m/s^2, m/s^2, rad/s^2]. Allocation turns it into a task on the forces with
+``nu_dot_body = M^-1 (A f - n)`` (DESIGN.md): it reads exactly the attributes ``name``, ``S``,
+``target``, ``priority`` and ``weight``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from varact._validation import as_finite_array
+from varact.errors import ValidationError
+from varact.guidance.virtual_target import PathErrors
+
+__all__ = ["Task", "TaskStack"]
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """Rows ``S`` of the body accelerations that should equal ``target``.
+
+    Parameters
+    ----------
+    name
+        ``"speed"``, ``"course"``, ``"orientation"``, ...
+    S
+        Selection matrix (k, 3) acting on ``(u_dot, v_dot, r_dot)``.
+    target
+        Wanted values (k,), in the units of the rows (m/s^2 for a unit row on ``u_dot``).
+    priority
+        Level, an integer >= 1; 1 is the highest (path tasks), 2 the optional ones.
+    weight
+        Positive weight of the rows inside their level: a scalar or (k,).
+    """
+
+    name: str
+    S: NDArray[np.float64]
+    target: NDArray[np.float64]
+    priority: int = 1
+    weight: float | NDArray[np.float64] = 1.0
+
+    def __post_init__(self) -> None:
+        S = self.S if (isinstance(self.S, np.ndarray) and self.S.dtype == float) else \
+            np.asarray(self.S, dtype=float)
+        if S.ndim == 1:
+            S = S.reshape(1, -1)
+        if S.ndim != 2 or S.shape[1] != 3 or S.shape[0] == 0:
+            raise ValidationError(f"task {self.name!r} S", "an array of shape (k, 3), k >= 1",
+                                  f"shape {S.shape}")
+        target = np.asarray(self.target, dtype=float).reshape(-1)
+        if target.shape != (S.shape[0],):
+            raise ValidationError(f"task {self.name!r} target", f"shape ({S.shape[0]},)",
+                                  f"shape {target.shape}")
+        if not (np.isfinite(S).all() and np.isfinite(target).all()):
+            raise ValidationError(f"task {self.name!r}", "finite S and target",
+                                  f"S={S}, target={target}")
+        if isinstance(self.priority, bool) or not isinstance(self.priority, (int, np.integer)) \
+                or self.priority < 1:
+            raise ValidationError(f"task {self.name!r} priority", "an integer >= 1",
+                                  self.priority)
+        weight = self.weight
+        if np.ndim(weight) == 0:
+            weight = float(weight)
+            ok = np.isfinite(weight) and weight > 0
+        else:
+            weight = as_finite_array(f"task {self.name!r} weight", weight, (S.shape[0],))
+            ok = bool((weight > 0).all())
+        if not ok:
+            raise ValidationError(f"task {self.name!r} weight", "positive weight(s)", self.weight)
+        object.__setattr__(self, "S", S)
+        object.__setattr__(self, "target", target)
+        object.__setattr__(self, "priority", int(self.priority))
+        object.__setattr__(self, "weight", weight)
+
+    @property
+    def rows(self) -> int:
+        """Number of rows k."""
+        return self.S.shape[0]
+
+    def residual(self, nu_dot_body: ArrayLike) -> NDArray[np.float64]:
+        """Return ``S nu_dot_body - target`` for body accelerations (3,)."""
+        return self.S @ np.asarray(nu_dot_body, dtype=float) - self.target
+
+
+@dataclass(frozen=True, eq=False)
+class TaskStack:
+    """The ordered tasks of one guidance evaluation, with what produced them.
+
+    Attributes
+    ----------
+    tasks
+        The tasks, highest priority first.
+    law
+        ``"C"``, ``"C'"`` or ``"none"``.
+    errors
+        The path errors used (None when not applicable).
+    finished
+        The target is at the end of an open path whose end behaviour is ``"stop"``: the closed
+        loop should stop.
+    info
+        Intermediate values worth logging (approach angle and its rates, ``beta_dd`` and the
+        preferential-direction factor of C', ...).
+    """
+
+    tasks: tuple[Task, ...]
+    law: str
+    errors: PathErrors | None = None
+    finished: bool = False
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+    def __iter__(self) -> Iterator[Task]:
+        return iter(self.tasks)
+
+    def __len__(self) -> int:
+        return len(self.tasks)
+
+    def __getitem__(self, key: int | str) -> Task:
+        if isinstance(key, str):
+            for task in self.tasks:
+                if task.name == key:
+                    return task
+            raise KeyError(f"no task named {key!r}; tasks: {self.names}")
+        return self.tasks[key]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Task names in order."""
+        return tuple(task.name for task in self.tasks)
+
+    @property
+    def priorities(self) -> tuple[int, ...]:
+        """Distinct priority levels, highest (1) first."""
+        return tuple(sorted({task.priority for task in self.tasks}))
+
+    def level(self, priority: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                            NDArray[np.float64]]:
+        """Stack the tasks of one level: ``(S, target, weights)`` with one weight per row."""
+        chosen = [task for task in self.tasks if task.priority == priority]
+        if not chosen:
+            raise KeyError(f"no task at priority {priority}; levels: {self.priorities}")
+        S = np.vstack([task.S for task in chosen])
+        target = np.concatenate([task.target for task in chosen])
+        weights = np.concatenate([np.broadcast_to(task.weight, (task.rows,)) for task in chosen])
+        return S, target, weights
+
+    def residuals(self, nu_dot_body: ArrayLike) -> dict[str, NDArray[np.float64]]:
+        """Residual of every task for body accelerations (3,), by name."""
+        return {task.name: task.residual(nu_dot_body) for task in self.tasks}

@@ -1,0 +1,165 @@
+"""The virtual target: where on the path the vehicle is compared, and how it moves.
+
+The target's arc length ``s`` follows ``s_dot = nu cos(psi) + k_s s1`` (Lapierre et al.
+2006, extended to a velocity with sideslip): it runs ahead when the vehicle is ahead of it
+(``s1 > 0``) and waits when it is behind, which removes the singularity of the closest-point
+projection. :class:`VirtualTarget` bundles the path, the gain ``k_s`` and the explicit
+behaviour at the end of an open path; :class:`PathErrors` is everything the laws need about
+the current errors.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from numpy.typing import ArrayLike
+
+from varact._validation import as_finite_float, check_positive
+from varact.errors import PathEndReached, ValidationError
+from varact.guidance._state import unpack_state
+from varact.guidance.frenet import course_error, error_rates, frenet_errors, target_rate
+from varact.guidance.paths.base import Path
+
+__all__ = ["END_BEHAVIOURS", "PathErrors", "VirtualTarget"]
+
+#: what happens when the target reaches the end of an open path
+END_BEHAVIOURS = ("stop", "hold", "error")
+
+
+@dataclass(frozen=True, slots=True)
+class PathErrors:
+    """Path-following errors at one instant (SI units, angles in rad).
+
+    Attributes
+    ----------
+    s
+        Target arc length [m].
+    x_path, y_path
+        Target point [m].
+    theta_c, kappa, dkappa
+        Path heading (unwrapped), curvature [1/m] and its rate ``dkappa/ds`` [1/m^2].
+    s1, y1
+        Along-track and cross-track errors [m].
+    nu, beta
+        Speed [m/s] and sideslip ``atan2(v, u)`` [rad] (0 when the vehicle is at rest).
+    psi
+        Course error ``theta_m + beta - theta_c`` wrapped to (-pi, pi].
+    s_dot
+        Target speed [m/s], after the end-of-path handling.
+    s1_dot, y1_dot
+        Error rates [m/s] (eq. 8) with that ``s_dot``.
+    at_end
+        The target is held at an end of an open path (``s_dot`` was clamped to 0 there).
+    """
+
+    s: float
+    x_path: float
+    y_path: float
+    theta_c: float
+    kappa: float
+    dkappa: float
+    s1: float
+    y1: float
+    nu: float
+    beta: float
+    psi: float
+    s_dot: float
+    s1_dot: float
+    y1_dot: float
+    at_end: bool
+
+
+class VirtualTarget:
+    """A path with its virtual-target law and end-of-path behaviour.
+
+    Parameters
+    ----------
+    path
+        The path to follow.
+    k_s
+        Gain of ``s_dot = nu cos(psi) + k_s s1`` [1/s], > 0 (default 1, the seed's value).
+    end
+        For an open path, what happens when the target reaches the end: ``"stop"`` (the
+        target is held and the guidance output says the mission is finished, so the closed
+        loop should stop), ``"hold"`` (the target is held at the end and guidance continues:
+        the vehicle, whose speed stays positive, circles around the end point), or ``"error"``
+        (:meth:`advance` raises :class:`~varact.errors.PathEndReached`). At the start of an
+        open path the target is likewise held (``s_dot >= 0`` there) while the vehicle is
+        behind it. Closed paths wrap and never end.
+
+    Notes
+    -----
+    This object holds no mutable state: the arc length ``s`` is passed in, so the simulation
+    can integrate it with the vehicle state (or call :meth:`advance` once per control step).
+    """
+
+    def __init__(self, path: Path, k_s: float = 1.0, end: str = "stop"):
+        if not isinstance(path, Path):
+            raise ValidationError("path", "a varact.guidance.paths.Path", path)
+        if end not in END_BEHAVIOURS:
+            raise ValidationError("end", "one of " + ", ".join(map(repr, END_BEHAVIOURS)), end)
+        self.path = path
+        self.k_s = check_positive("k_s", k_s)
+        self.end = end
+
+    def start(self, state: ArrayLike) -> float:
+        """Initial arc length: the point of the path closest to the vehicle [m]."""
+        x, y = unpack_state(state)[:2]
+        return self.path.project(x, y)
+
+    def errors(self, state: ArrayLike, s: float) -> PathErrors:
+        """Return the errors of ``state`` ``[x, y, theta_m, u, v, r]`` for the target at ``s``."""
+        x, y, theta_m, u, v, _ = unpack_state(state)
+        if not math.isfinite(s):
+            raise ValidationError("s", "a finite arc length [m]", s)
+        point = self.path.evaluate(s)
+        s1, y1 = frenet_errors(x, y, point.x, point.y, point.heading)
+        nu = math.hypot(u, v)
+        beta = math.atan2(v, u) if nu > 0.0 else 0.0
+        psi = course_error(theta_m, beta, point.heading)
+        s_dot = target_rate(nu, psi, s1, self.k_s)
+        at_end = False
+        if not self.path.closed:
+            length = self.path.length
+            if (point.s >= length and s_dot > 0.0) or (point.s <= 0.0 and s_dot < 0.0):
+                s_dot = 0.0
+                at_end = point.s >= length
+        s1_dot, y1_dot = error_rates(nu, psi, s1, y1, point.curvature, s_dot)
+        return PathErrors(point.s, point.x, point.y, point.heading, point.curvature,
+                          point.curvature_rate, s1, y1, nu, beta, psi, s_dot, s1_dot, y1_dot,
+                          at_end)
+
+    def rate(self, state: ArrayLike, s: float) -> float:
+        """Return the target speed ``s_dot`` [m/s] (clamped at the ends of an open path)."""
+        return self.errors(state, s).s_dot
+
+    def advance(self, state: ArrayLike, s: float, dt: float) -> tuple[float, bool]:
+        """Move the target one step ``dt`` [s] (explicit Euler with the current state).
+
+        Returns
+        -------
+        s, reached_end
+            The new arc length (clamped to ``[0, L]`` on an open path, unwrapped on a closed
+            one) and whether the target is at the end of an open path.
+
+        Raises
+        ------
+        PathEndReached
+            When ``end="error"`` and the target reaches the end.
+        """
+        step = check_positive("dt", dt)
+        s = as_finite_float("s", s)
+        new = s + self.rate(state, s) * step
+        if self.path.closed:
+            return new, False
+        length = self.path.length
+        if new >= length:
+            if self.end == "error":
+                raise PathEndReached(
+                    f"the virtual target reached the end of the open path (s = {length:.6g} m)")
+            return length, True
+        return max(new, 0.0), False
+
+    def __repr__(self) -> str:
+        return f"VirtualTarget({self.path!r}, k_s={self.k_s:g}, end={self.end!r})"
