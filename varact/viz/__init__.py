@@ -1,1 +1,38 @@
-"""varact.viz (see the package docstring of varact)."""
+"""Figures of varact runs (matplotlib, works with the non-interactive Agg backend).
+
+Every function takes one :class:`~varact.sim.result.SimulationResult` or several (one per
+allocator, overlaid in distinct colours) and returns the :class:`matplotlib.figure.Figure`;
+most accept the axes to draw on. Axes carry units and events (faults, law switches) are
+drawn and labelled where they happened.
+
+- :func:`plot_trajectory`: path, tracks, the vehicle at intervals with its thrust arrows,
+  lost thrusters greyed and crossed, fault instants marked.
+- :func:`plot_tracking`: y1, psi - delta and nu against time.
+- :func:`plot_forces`: commanded and produced force per thruster, limits and dead zones.
+- :func:`plot_efficiencies`: d_i(t), and the controller's estimate where it differs.
+- :func:`plot_allocation_times`: allocation time histogram per allocator, median and p99.
+- :func:`animate`: a GIF of the run (needs pillow).
+- :func:`save_figures`: the standard set as PNG files, written atomically.
+"""
+
+from varact.viz.animation import MissingDependencyError, animate, pillow_available
+from varact.viz.efficiency import plot_efficiencies
+from varact.viz.forces import plot_forces
+from varact.viz.save import save_figure, save_figures
+from varact.viz.timing import plot_allocation_times
+from varact.viz.tracking import plot_tracking
+from varact.viz.trajectory import draw_vehicle, plot_trajectory
+
+__all__ = [
+    "MissingDependencyError",
+    "animate",
+    "draw_vehicle",
+    "pillow_available",
+    "plot_allocation_times",
+    "plot_efficiencies",
+    "plot_forces",
+    "plot_tracking",
+    "plot_trajectory",
+    "save_figure",
+    "save_figures",
+]

@@ -1,0 +1,282 @@
+"""The trajectory figure: path, tracks, the vehicle drawn at intervals with its thrust."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon
+from numpy.typing import NDArray
+
+from varact.errors import ValidationError
+from varact.sim.columns import efficiency_column, thrust_column
+from varact.sim.result import SimulationResult
+from varact.viz._common import as_results, column, default_title, event_label, result_labels
+from varact.viz.style import EVENT_STYLES, LABELS, LOST_COLOR, PATH_COLOR, result_color
+
+__all__ = ["body_scale_for", "draw_vehicle", "hull_outline", "hull_size", "plot_trajectory"]
+
+#: below this fraction of the plot extent, the vehicle is drawn magnified
+_SMALLEST_FRACTION = 0.02
+#: the size (fraction of the extent) a magnified vehicle is drawn at
+_MAGNIFIED_FRACTION = 0.04
+
+
+def hull_size(vehicle: Any) -> float:
+    """Half-length ``a`` [m] of the drawn hull: 1.25 times the farthest thruster coordinate.
+
+    A vehicle whose thrusters all sit at the origin gets 1 m.
+    """
+    coords = [abs(c) for t in vehicle.thrusters for c in (t.x, t.y)]
+    extent = max(coords, default=0.0)
+    return 1.25 * extent if extent > 0 else 1.0
+
+
+def hull_outline(vehicle: Any) -> NDArray[np.float64]:
+    """Body-frame outline (k, 2) [m] of a generic hull enclosing the thrusters, bow along +x."""
+    a = hull_size(vehicle)
+    widest = max((abs(t.y) for t in vehicle.thrusters), default=0.0)
+    b = max(1.25 * widest, 0.45 * a)
+    return np.array([[a, 0.0], [0.4 * a, b], [-a, b], [-a, -b], [0.4 * a, -b]])
+
+
+def body_scale_for(vehicle: Any, extent: float) -> float:
+    """Magnification of the drawn vehicle so it stays visible on a plot ``extent`` [m] wide.
+
+    1 (true size) unless the hull is smaller than 2 % of the extent, in which case it is
+    drawn at 4 % of it.
+    """
+    a = hull_size(vehicle)
+    if extent > 0 and a < _SMALLEST_FRACTION * extent:
+        return _MAGNIFIED_FRACTION * extent / a
+    return 1.0
+
+
+def _rotate(points: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
+    c, s = math.cos(angle), math.sin(angle)
+    return points @ np.array([[c, s], [-s, c]])
+
+
+def draw_vehicle(
+    ax: Axes,
+    vehicle: Any,
+    pose: Sequence[float],
+    thrust: Sequence[float] | None = None,
+    efficiency: Sequence[float] | None = None,
+    color: str = "k",
+    scale: float = 1.0,
+) -> dict[str, Any]:
+    """Draw the vehicle at ``pose = (x, y, theta_m)`` with its thrusters and thrust arrows.
+
+    Parameters
+    ----------
+    ax
+        Where to draw.
+    vehicle
+        A :class:`~varact.plant.Vehicle`.
+    pose
+        Position [m] and heading [rad].
+    thrust
+        Thrust of each thruster [N]; each arrow starts at the thruster, points along its
+        force on the vehicle and is ``|f_i| / max(|f_min|, f_max) * a * scale`` long (a full
+        thrust arrow is one hull half-length ``a``). ``None``: no arrows.
+    efficiency
+        Efficiency of each thruster; 0 draws it greyed and crossed (lost). Default: all 1.
+    color
+        Colour of the hull, the thrusters and the arrows.
+    scale
+        Magnification of the drawing (1 = true size).
+
+    Returns
+    -------
+    dict
+        The artists: ``"hull"``, ``"thrusters"`` (one patch each), ``"arrows"`` (a quiver or
+        ``None``), ``"crosses"`` (markers of the lost thrusters).
+    """
+    x0, y0, heading = (float(value) for value in pose)
+    origin = np.array([x0, y0])
+    n = vehicle.n_thrusters
+    d = np.ones(n) if efficiency is None else np.asarray(efficiency, dtype=float)
+    lost = d <= 0.0
+    a = hull_size(vehicle)
+    hull = Polygon(origin + scale * _rotate(hull_outline(vehicle), heading), closed=True,
+                   facecolor=color, alpha=0.15, edgecolor=color, linewidth=1.0, zorder=3,
+                   gid="hull")
+    ax.add_patch(hull)
+    box = np.array([[0.125, 0.06], [-0.125, 0.06], [-0.125, -0.06], [0.125, -0.06]]) * a
+    patches, crosses = [], []
+    positions = np.empty((n, 2))
+    directions = np.empty((n, 2))
+    for i, thruster in enumerate(vehicle.thrusters):
+        centre = origin + scale * _rotate(np.array([[thruster.x, thruster.y]]), heading)[0]
+        positions[i] = centre
+        angle = heading + thruster.angle
+        directions[i] = (math.cos(angle), math.sin(angle))
+        corners = centre + scale * _rotate(box, angle)
+        patch = Polygon(corners, closed=True, zorder=4, linewidth=0.8,
+                        facecolor=LOST_COLOR if lost[i] else color,
+                        edgecolor=LOST_COLOR if lost[i] else "k",
+                        gid="thruster-lost" if lost[i] else "thruster")
+        ax.add_patch(patch)
+        patches.append(patch)
+        if lost[i]:
+            crosses.extend(ax.plot(*centre, marker="x", color="k", markersize=7,
+                                   markeredgewidth=1.5, zorder=5, gid="lost-cross"))
+    arrows = None
+    if thrust is not None:
+        force = np.asarray(thrust, dtype=float)
+        limits = np.array([max(abs(t.f_min), abs(t.f_max)) for t in vehicle.thrusters])
+        lengths = np.where(np.isfinite(force), force, 0.0) / limits * a * scale
+        vectors = directions * lengths[:, None]
+        colors = [LOST_COLOR if lost[i] else color for i in range(n)]
+        arrows = ax.quiver(positions[:, 0], positions[:, 1], vectors[:, 0], vectors[:, 1],
+                           angles="xy", scale_units="xy", scale=1.0, color=colors,
+                           width=0.004, minlength=0.0, zorder=6, gid="thrust")
+    return {"hull": hull, "thrusters": patches, "arrows": arrows, "crosses": crosses}
+
+
+def _pose_indices(times: NDArray[np.float64], poses: int | Sequence[float]) -> list[int]:
+    if isinstance(poses, (int, np.integer)) and not isinstance(poses, bool):
+        if poses < 0:
+            raise ValidationError("poses", "a number of poses >= 0 or a list of times [s]",
+                                  poses)
+        if poses == 0 or times.size == 0:
+            return []
+        return sorted({int(i) for i in np.linspace(0, times.size - 1, int(poses)).round()})
+    wanted = np.asarray(poses, dtype=float).ravel()
+    return [int(np.argmin(np.abs(times - value))) for value in wanted]
+
+
+def _extent(results: Sequence[SimulationResult], paths: list[Any], samples: int) -> float:
+    xs, ys = [], []
+    for path in paths:
+        points = path.sample(samples)
+        xs.append(np.asarray(points.x, dtype=float))
+        ys.append(np.asarray(points.y, dtype=float))
+    for result in results:
+        xs.append(column(result, "x"))
+        ys.append(column(result, "y"))
+    x = np.concatenate(xs)
+    y = np.concatenate(ys)
+    finite = np.isfinite(x) & np.isfinite(y)
+    if not finite.any():
+        return 0.0
+    return float(max(np.ptp(x[finite]), np.ptp(y[finite])))
+
+
+def plot_trajectory(
+    results: SimulationResult | Sequence[SimulationResult],
+    ax: Axes | None = None,
+    *,
+    poses: int | Sequence[float] = 6,
+    path_samples: int = 400,
+    effective: bool = False,
+    body_scale: float | None = None,
+    event_kinds: Sequence[str] = ("fault",),
+    title: str | None = None,
+) -> Figure:
+    """Plot the path, the vehicle's track(s), the vehicle at intervals, and the fault instants.
+
+    Parameters
+    ----------
+    results
+        One :class:`~varact.sim.result.SimulationResult` or several (e.g. one per allocator),
+        overlaid in distinct colours with a legend naming ``result.allocator``.
+    ax
+        Axes to draw on (default: a new figure).
+    poses
+        How many evenly spaced poses to draw the vehicle at (0: none), or the times [s].
+    path_samples
+        Number of points the path is sampled at.
+    effective
+        Draw the arrows for the effective force ``d_i * thrust_i`` instead of the produced
+        thrust ``thrust_i``.
+    body_scale
+        Magnification of the drawn vehicle; default: true size, unless the vehicle would be
+        smaller than 2 % of the plot (it is then magnified, and the factor written on the plot).
+    event_kinds
+        Kinds of events marked on the tracks (at the position at the event's time).
+    title
+        Axes title (default: the label, with the allocator for a single result).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    items = as_results(results)
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7.0, 7.0), layout="constrained")
+    else:
+        fig = ax.figure
+    labels = result_labels(items)
+    paths: list[Any] = []
+    for result in items:
+        if result.path is not None and all(result.path is not p for p in paths):
+            paths.append(result.path)
+    for index, path in enumerate(paths):
+        points = path.sample(path_samples)
+        ax.plot(points.x, points.y, color=PATH_COLOR, linestyle="--", linewidth=1.2,
+                label="path" if index == 0 else None, zorder=2, gid="path")
+    extent = _extent(items, paths, path_samples)
+    scales = set()
+    annotated: set[tuple[float, str]] = set()
+    for index, result in enumerate(items):
+        color = result_color(index)
+        t = column(result, "t")
+        x, y, theta = column(result, "x"), column(result, "y"), column(result, "theta_m")
+        ax.plot(x, y, color=color, linewidth=1.6, label=labels[index], zorder=2.5,
+                gid="track")
+        if x.size:
+            ax.plot(x[0], y[0], marker="o", color=color, markersize=5, zorder=3, gid="start")
+        vehicle = result.vehicle
+        scale = body_scale if body_scale is not None else body_scale_for(vehicle, extent)
+        scales.add(round(scale, 3))
+        n = vehicle.n_thrusters
+        frame = result.timeseries
+        thrust = np.column_stack([frame[thrust_column(i)].to_numpy(dtype=float)
+                                  if thrust_column(i) in frame else np.zeros(len(frame))
+                                  for i in range(n)]) if n else np.zeros((len(frame), 0))
+        eff = np.column_stack([frame[efficiency_column(i)].to_numpy(dtype=float)
+                               if efficiency_column(i) in frame else np.ones(len(frame))
+                               for i in range(n)]) if n else np.zeros((len(frame), 0))
+        for k in _pose_indices(t, poses):
+            if not (np.isfinite(x[k]) and np.isfinite(y[k]) and np.isfinite(theta[k])):
+                continue
+            force = thrust[k] * eff[k] if effective else thrust[k]
+            draw_vehicle(ax, vehicle, (x[k], y[k], theta[k]), force, eff[k], color, scale)
+        for event in result.events:
+            if event.kind not in event_kinds or t.size == 0:
+                continue
+            if not (t[0] <= event.time <= t[-1]):
+                continue
+            px, py = np.interp(event.time, t, x), np.interp(event.time, t, y)
+            style = EVENT_STYLES.get(event.kind)
+            marker_color = style.color if style else "k"
+            ax.plot(px, py, marker="X", color=marker_color, markeredgecolor="k",
+                    markersize=9, zorder=7, linestyle="none", gid=f"{event.kind}-marker")
+            key = (round(event.time, 6), event.description)
+            if key not in annotated:
+                annotated.add(key)
+                ax.annotate(f"{event_label(event, vehicle)} t={event.time:g} s", (px, py),
+                            xytext=(6, 6), textcoords="offset points", fontsize=8,
+                            color=marker_color, zorder=8)
+    magnified = sorted(s for s in scales if s != 1.0)
+    if magnified:
+        text = ", ".join(f"x{s:g}" for s in magnified)
+        ax.text(0.01, 0.01, f"vehicle drawn {text}", transform=ax.transAxes, fontsize=8,
+                color="0.3", ha="left", va="bottom")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(LABELS["x"])
+    ax.set_ylabel(LABELS["y"])
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    if title is None:
+        title = default_title(items)
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="best", fontsize=8)
+    return fig
