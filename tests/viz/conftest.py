@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 from typing import NamedTuple
 
 import matplotlib
@@ -114,3 +115,10 @@ def results() -> list[SimulationResult]:
 def _close_figures():
     yield
     plt.close("all")
+
+
+@pytest.fixture
+def synth() -> SimpleNamespace:
+    """The synthetic-result factory and its constants (tests cannot import conftest)."""
+    return SimpleNamespace(make=make_result, FAULT_TIME=FAULT_TIME, LOST=LOST, RADIUS=RADIUS,
+                           StubCircle=StubCircle)
