@@ -164,8 +164,9 @@ class DaqpBackend:
     def solve(self, H, h, lo, hi, C, cl, cu) -> BackendSolution:  # noqa: D102
         ny = H.shape[0]
         nc = C.shape[0]
-        bu = np.concatenate((_finite(hi, 1.0), _finite(cu, 1.0))) if nc else _finite(hi, 1.0)
-        bl = np.concatenate((_finite(lo, -1.0), _finite(cl, -1.0))) if nc else _finite(lo, -1.0)
+        # daqp accepts +-inf bounds as they are
+        bu = np.concatenate((hi, cu)) if nc else hi
+        bl = np.concatenate((lo, cl)) if nc else lo
         key = (ny, nc)
         model = self._models.get(key)
         if model is None:

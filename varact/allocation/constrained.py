@@ -55,9 +55,14 @@ class ConvexSolution:
     infeasible_tasks: tuple[str, ...] = ()
 
 
-def snap(y: Array, lo: Array, hi: Array, tol: float = 1e-11) -> Array:
-    """Clip ``y`` to the bounds and snap values within ``tol`` of a bound onto it."""
+def snap(y: Array, lo: Array, hi: Array, tol: float = 1e-11, exact: bool = True) -> Array:
+    """Clip ``y`` to the bounds and (``exact``) snap values within ``tol`` of a bound onto it.
+
+    Snapping makes "off" (``lo = hi = 0``) and the split parts of L1-weighted forces exactly 0.
+    """
     y = np.minimum(np.maximum(y, lo), hi)
+    if not exact:
+        return y
     y = np.where(y - lo <= tol, lo, y)
     return np.where(hi - y <= tol, hi, y)
 
@@ -97,6 +102,11 @@ class ConstrainedAllocator(Allocator):
         self._build_time = 0.0
         self._solve_time = 0.0
         self._solves = 0
+        self._exact_snap = True
+        self.prepared: QPData | None = None
+        self._factors: tuple[AllocationProblem, Array] | None = None
+        #: whether convex() must compute the objective key (only the dead-zone search needs it)
+        self.need_key = True
 
     # -------------------------------------------------------------- to implement
     @abstractmethod
@@ -107,6 +117,24 @@ class ConstrainedAllocator(Allocator):
         """
 
     # -------------------------------------------------------------- helpers
+    def bounded_qp(self, build, lo_x: Array, hi_x: Array) -> QPData:
+        """Return the QP for bounds ``lo_x, hi_x``, building it once per problem.
+
+        ``build()`` builds the QP with the problem's bounds; across the nodes of the dead-zone
+        search only the bounds change, so the data is reused and only the bounds are replaced.
+        """
+        start = perf_counter()
+        qp = self.prepared
+        if qp is None:
+            qp = build()
+            if self.need_key:
+                self.prepared = qp
+        if qp.lo is not lo_x or qp.hi is not hi_x:
+            lo, hi = qp.y_bounds(lo_x, hi_x)
+            qp = QPData(qp.H, qp.h, lo, hi, qp.C, qp.cl, qp.cu, qp.nx, qp.split, qp.description)
+        self._build_time += perf_counter() - start
+        return qp
+
     def run_backend(self, backend, qp: QPData) -> BackendSolution:
         """Call ``backend`` on ``qp``, timing it and snapping the solution to the bounds."""
         start = perf_counter()
@@ -114,7 +142,9 @@ class ConstrainedAllocator(Allocator):
         self._solve_time += perf_counter() - start
         self._solves += 1
         if solution.x is not None:
-            solution.x = qp.x_from_y(snap(solution.x, qp.lo, qp.hi))
+            if self._exact_snap or qp.split.size > 0:
+                solution.x = qp.x_from_y(snap(solution.x, qp.lo, qp.hi))
+            # else: the guard in Allocator.allocate clips the forces to the bounds
         return solution
 
     # -------------------------------------------------------------- solve
@@ -122,6 +152,11 @@ class ConstrainedAllocator(Allocator):
         self._build_time = 0.0
         self._solve_time = 0.0
         self._solves = 0
+        use_bnb = problem.has_dead_zones and self.dead_zone_mode == "exact"
+        self._exact_snap = use_bnb
+        self.need_key = use_bnb
+        self.prepared = None  # a QP built once per problem, reused across dead-zone nodes
+        self._factors = None  # per-call cache of the row factors (never reused across calls)
         notes = list(problem.notes)
         status = Status.OPTIMAL
         info: dict[str, object] = {}
@@ -129,7 +164,7 @@ class ConstrainedAllocator(Allocator):
         try:
             if nx == 0:
                 solution = ConvexSolution(np.zeros(0), (0.0,))
-            elif problem.has_dead_zones and self.dead_zone_mode == "exact":
+            elif use_bnb:
                 zones = problem.dead_zones[problem.free] / problem.scale_x
                 outcome = branch_and_bound(
                     lambda lo, hi: self.convex(problem, lo, hi),
@@ -177,7 +212,6 @@ class ConstrainedAllocator(Allocator):
             )
         forces = problem.forces_from_scaled(solution.x)
         info["solves"] = self._solves
-        info["objective"] = solution.key
         return AllocationResult(
             forces,
             problem,

@@ -123,16 +123,15 @@ def branch_and_bound(
         piece_lists[int(i)] = options
         lo[i] = min(p[0] for p in options)
         hi[i] = max(p[1] for p in options)
-    candidates = list(piece_lists)
+    candidates = np.array(sorted(piece_lists), dtype=np.intp)
+    cand_z = zones[candidates]
+    low_cut = tol * cand_z
+    high_cut = cand_z * (1 - tol)
 
     def offenders(x: Array) -> list[int]:
-        out = []
-        for i in candidates:
-            magnitude = abs(x[i])
-            z = zones[i]
-            if tol * z < magnitude < z * (1 - tol):
-                out.append(i)
-        return out
+        magnitude = np.abs(x[candidates])
+        inside = (magnitude > low_cut) & (magnitude < high_cut)
+        return candidates[inside].tolist() if inside.any() else []
 
     best = None
     first = None

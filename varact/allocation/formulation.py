@@ -84,6 +84,19 @@ class QPData:
         return lo, hi
 
 
+_EMPTY = np.zeros(0)  # shared, never written (daqp needs writable buffers)
+_NO_ROWS: dict[int, Array] = {}
+
+
+def _no_rows(nx: int) -> Array:
+    """A shared (0, nx) matrix (no general constraints); never written."""
+    empty = _NO_ROWS.get(nx)
+    if empty is None:
+        empty = np.zeros((0, nx))
+        _NO_ROWS[nx] = empty
+    return empty
+
+
 def priority_row_factors(problem: AllocationProblem, gamma: float, levels=None) -> Array:
     """Return ``rho_r = weight_r * gamma^(L-1-j)`` for the rows of the chosen levels, else 0.
 
@@ -98,7 +111,9 @@ def priority_row_factors(problem: AllocationProblem, gamma: float, levels=None) 
         important chosen level gets ``gamma^(L-1)``, the least important 1.
     """
     n_levels = len(problem.levels)
-    chosen = list(range(n_levels)) if levels is None else list(levels)
+    if levels is None:
+        return problem.row_weights * gamma ** (n_levels - 1.0 - problem.row_levels)
+    chosen = list(levels)
     powers = np.zeros(n_levels)
     for rank, j in enumerate(chosen):
         powers[j] = gamma ** (len(chosen) - 1 - rank)
@@ -128,8 +143,9 @@ def build_qp(
     effort
         Relative effort weight (``mu = effort * h_ref``), > 0.
     hard_rows, hard_targets
-        Stacked-row indices held as equalities, and the values they must take (default: the
-        targets). Rows must have a non-negligible norm (the caller filters zero rows).
+        Stacked-row indices held as equalities, and the values of the *normalised* rows
+        ``G_r x / |G_r|`` they must take (default: the targets). Rows must be held
+        (``problem.held``: a non-negligible norm).
     band
         Half-width of the equality band, in normalised row units.
     lo_x, hi_x
@@ -142,26 +158,25 @@ def build_qp(
     mu = effort * problem.h_ref
     Gw = Gs * row_factors[:, None]
     H = Gs.T @ Gw
-    H[np.diag_indices_from(H)] += mu * problem.e_x
-    g = -(Gw.T @ t) - mu * (problem.e_x * problem.xp)
-    scale = float(H.diagonal().max()) if H.size else 1.0
-    if scale <= 0:
-        scale = 1.0
-    H /= scale
-    g /= scale
+    nx = Gs.shape[1]
+    H.flat[:: nx + 1] += mu * problem.e_x
+    g = Gw.T @ t
+    if problem.has_preferred:
+        g += mu * (problem.e_x * problem.xp)
+    top = float(H.diagonal().max()) if nx else 0.0
+    inv = 1.0 / top if top > 0 else 1.0  # normalise H to a unit largest diagonal
+    H *= inv
+    g *= -inv
     lo = problem.lo_x if lo_x is None else lo_x
     hi = problem.hi_x if hi_x is None else hi_x
-    nx = Gs.shape[1]
     if hard_rows is not None and len(hard_rows):
-        rows = Gs[hard_rows]
-        norms = np.sqrt((rows * rows).sum(axis=1))
-        C = rows / norms[:, None]
-        goal = (t[hard_rows] if hard_targets is None else hard_targets) / norms
+        C = problem.Gn[hard_rows]
+        goal = problem.tn[hard_rows] if hard_targets is None else hard_targets
         cl = goal - band
         cu = goal + band
     else:
-        C = np.zeros((0, nx))
-        cl = cu = np.zeros(0)
+        C = _no_rows(nx)
+        cl = cu = _EMPTY
     c = problem.c_x
     if not c.any():
         return QPData(H, g, lo, hi, C, cl, cu, nx, description=description)
@@ -176,7 +191,7 @@ def build_qp(
     Hy[nx:, nx:] = H[np.ix_(split, split)]
     idx = np.concatenate((split, np.arange(nx, ny)))
     Hy[idx, idx] += SPLIT_PROXIMAL
-    half_c = 0.5 * c[split] / scale
+    half_c = 0.5 * c[split] * inv
     hy = np.concatenate((g, -g[split] + half_c))
     hy[split] += half_c
     Cy = np.hstack((C, -C[:, split])) if C.shape[0] else np.zeros((0, ny))

@@ -74,8 +74,7 @@ class HierarchicalQP(ConstrainedAllocator):
 
     def build(self, problem: AllocationProblem) -> QPData:
         """Return the optimistic QP: every level as an equality band, minimise the effort."""
-        norms = np.sqrt((problem.Gs**2).sum(axis=1))
-        rows = np.flatnonzero(norms > 1e-12 * max(norms.max(), 1e-300))
+        rows = np.flatnonzero(problem.held)
         return build_qp(
             problem,
             np.zeros(problem.n_rows),
@@ -91,7 +90,7 @@ class HierarchicalQP(ConstrainedAllocator):
         outcome = solve_staged(
             problem,
             self._run,
-            list(range(len(problem.levels))),
+            len(problem.levels),
             zero,
             self.effort,
             lo_x,
@@ -104,13 +103,15 @@ class HierarchicalQP(ConstrainedAllocator):
         if outcome.failed:
             raise SolveFailed(f"{self.solver_name} returned no solution")
         x = outcome.x
-        r = problem.Gs @ x - problem.target
-        weighted = problem.row_weights * r * r
-        key = tuple(float(weighted[rows].sum()) for rows in problem.level_rows)
-        key += (objective_value(problem, x, zero, self.effort),)
         names = tuple(
             t.name
             for t in problem.tasks
             if problem.levels.index(t.priority) in outcome.infeasible_levels
         )
+        if not self.need_key:
+            return ConvexSolution(x, (), names)
+        r = problem.Gs @ x - problem.target
+        weighted = problem.row_weights * r * r
+        key = tuple(float(weighted[rows].sum()) for rows in problem.level_rows)
+        key += (objective_value(problem, x, zero, self.effort),)
         return ConvexSolution(x, key, names)

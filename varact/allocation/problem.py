@@ -97,7 +97,12 @@ class AllocationProblem:
         "c_x",
         "e_x",
         "fixed_forces",
+        "Gn",
         "free",
+        "held",
+        "tn",
+        "has_dead_zones",
+        "has_preferred",
         "h_ref",
         "hi_x",
         "lo_x",
@@ -313,9 +318,22 @@ class AllocationProblem:
         diag = (self.row_weights @ (self.Gs * self.Gs)) if free.size else np.zeros(0)
         h_ref = float(diag.mean()) if diag.size else 0.0
         self.h_ref = h_ref if h_ref > 0 else 1.0
+        # rows normalised for equality bands; a row with a negligible norm cannot be held
+        norms = np.sqrt((self.Gs * self.Gs).sum(axis=1))
+        top = float(norms.max()) if norms.size else 0.0
+        self.held = norms > 1e-12 * top if top > 0 else np.zeros(norms.shape, dtype=bool)
+        safe = np.where(self.held, norms, 1.0)
+        self.Gn = self.Gs / safe[:, None]
+        self.tn = self.target / safe
+        #: True when some force that is not lost has a dead zone > 0.
+        self.has_dead_zones = bool(((self.dead_zones > 0) & ~self.lost).any())
+        #: True when some preferred force is non-zero.
+        self.has_preferred = bool(self.xp.any())
 
     def forces_from_scaled(self, x: Array) -> Array:
         """Map reduced scaled variables ``x`` back to the full force vector (N)."""
+        if self.free.size == self.n:
+            return x * self.scale_x
         f = self.fixed_forces.copy()
         f[self.free] = x * self.scale_x
         return f
@@ -325,11 +343,6 @@ class AllocationProblem:
     def n_rows(self) -> int:
         """Total number of task rows ``m``."""
         return int(self.G.shape[0])
-
-    @property
-    def has_dead_zones(self) -> bool:
-        """True when some force has a dead zone > 0 and is not lost."""
-        return bool(((self.dead_zones > 0) & ~self.lost).any())
 
     def level_tasks(self) -> list[list[Task]]:
         """Return the tasks grouped by level, most important first."""

@@ -18,7 +18,6 @@ ProxQP object), or any solver installed for qpsolvers (``"osqp"``, ``"clarabel"`
 
 from __future__ import annotations
 
-from time import perf_counter
 from typing import Any
 
 import numpy as np
@@ -94,17 +93,21 @@ class PrioritisedQP(ConstrainedAllocator):
 
     def factors(self, problem: AllocationProblem) -> np.ndarray:
         """Row factors of the weighted objective (0 on priority-1 rows when ``path="hard"``)."""
-        if self.path == "hard" and len(problem.levels) >= 1:
-            return priority_row_factors(problem, self.gamma, range(1, len(problem.levels)))
-        return priority_row_factors(problem, self.gamma)
+        cached = self._factors
+        if cached is not None and cached[0] is problem:
+            return cached[1]
+        if self.path == "hard":
+            factors = priority_row_factors(problem, self.gamma, range(1, len(problem.levels)))
+        else:
+            factors = priority_row_factors(problem, self.gamma)
+        self._factors = (problem, factors)
+        return factors
 
     def build(self, problem: AllocationProblem) -> QPData:
         """Return the QP solved for ``problem`` (the optimistic one in hard mode)."""
         factors = self.factors(problem)
         if self.path == "hard":
-            rows = np.arange(problem.level_rows[0].start, problem.level_rows[0].stop)
-            norms = np.sqrt((problem.Gs[rows] ** 2).sum(axis=1))
-            rows = rows[norms > 1e-12 * max(norms.max(), 1e-300)]
+            rows = np.flatnonzero(problem.held[: problem.level_rows[0].stop])
             return build_qp(
                 problem,
                 factors,
@@ -118,29 +121,32 @@ class PrioritisedQP(ConstrainedAllocator):
     def convex(self, problem, lo_x, hi_x) -> ConvexSolution | None:  # noqa: D102
         factors = self.factors(problem)
         if self.path == "weighted":
-            start = perf_counter()
-            qp = build_qp(problem, factors, self.effort, lo_x=lo_x, hi_x=hi_x)
-            self._build_time += perf_counter() - start
+            qp = self.bounded_qp(lambda: build_qp(problem, factors, self.effort), lo_x, hi_x)
             solution = self._run(qp)
             if solution.status == "failed":
                 raise SolveFailed(f"{self.solver_name} returned no solution")
             if not solution.ok:
                 return None
             x = solution.x
+            if not self.need_key:
+                return ConvexSolution(x, ())
             return ConvexSolution(x, (objective_value(problem, x, factors, self.effort),))
         timer = [0.0]
         outcome = solve_staged(
-            problem, self._run, [0], factors, self.effort, lo_x, hi_x, band=self.band, timer=timer
+            problem, self._run, 1, factors, self.effort, lo_x, hi_x, band=self.band, timer=timer
         )
         self._build_time += timer[0]
         if outcome.failed:
             raise SolveFailed(f"{self.solver_name} returned no solution")
         x = outcome.x
+        names = tuple(t.name for t in problem.tasks if t.priority == problem.levels[0])
+        names = names if outcome.infeasible_levels else ()
+        if not self.need_key:
+            return ConvexSolution(x, (), names)
         top = problem.level_rows[0]
         r = problem.Gs[top] @ x - problem.target[top]
         key = (
             float(problem.row_weights[top] @ (r * r)),
             objective_value(problem, x, factors, self.effort),
         )
-        names = tuple(t.name for t in problem.tasks if t.priority == problem.levels[0])
-        return ConvexSolution(x, key, names if outcome.infeasible_levels else ())
+        return ConvexSolution(x, key, names)

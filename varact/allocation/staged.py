@@ -1,6 +1,6 @@
 """Strict priorities by a sequence of QPs (used by ``hqp`` and by ``qp(path="hard")``).
 
-Given *hard* levels (most important first) and a final objective:
+Given the first ``n_hard`` priority levels as *hard* and a final objective:
 
 1. Optimistic try: every hard level as an equality band, minimise the final objective. When it
    is feasible (the usual case: every hard task attainable) that is the answer, in one solve.
@@ -11,9 +11,9 @@ Given *hard* levels (most important first) and a final objective:
    objective subject to every band.
 
 Bands have half-width ``band`` in normalised row units (``|G_r x / |G_r| - t_r / |G_r|| <=
-band``, ``x`` the scaled forces), the "tiny documented tolerance band". Rows with a zero norm
-(e.g. every force able to move them is lost) cannot be held: they are attained only if their
-target is 0.
+band``, ``x`` the scaled forces), the "tiny documented tolerance band". Rows with a negligible
+norm (e.g. every force able to move them is lost) cannot be held: they are attained only if
+their target is 0.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ Array = NDArray[np.float64]
 
 
 class StagedOutcome:
-    """Result of :func:`solve_staged`: ``x`` (or None on failure), unattained task names."""
+    """Result of :func:`solve_staged`: ``x`` (None on failure) and the unattained levels."""
 
     __slots__ = ("failed", "infeasible_levels", "x")
 
@@ -47,7 +47,7 @@ class StagedOutcome:
 def solve_staged(
     problem: AllocationProblem,
     run: Callable[[QPData], BackendSolution],
-    hard_levels: list[int],
+    n_hard: int,
     final_factors: Array,
     effort: float,
     lo_x: Array,
@@ -57,7 +57,7 @@ def solve_staged(
     reg: float = 1e-8,
     timer: list[float] | None = None,
 ) -> StagedOutcome:
-    """Solve with ``hard_levels`` (indices into ``problem.levels``) strictly above the rest.
+    """Solve with the first ``n_hard`` levels strictly above the final objective.
 
     Parameters
     ----------
@@ -66,10 +66,10 @@ def solve_staged(
     run
         Solves a :class:`QPData`, returning a :class:`BackendSolution` whose ``x`` is already
         mapped to the scaled forces.
-    hard_levels
-        Level indices held as equalities, most important first.
+    n_hard
+        Number of leading priority levels held as equalities.
     final_factors
-        Row factors of the final objective (0 on the hard rows for ``hqp``).
+        Row factors of the final objective.
     effort
         Relative effort weight of the final objective.
     lo_x, hi_x
@@ -79,19 +79,9 @@ def solve_staged(
     timer
         A one-element list accumulating the build time (s).
     """
-    Gs = problem.Gs
     t = problem.target
-    norms = np.sqrt((Gs * Gs).sum(axis=1))
-    big = norms > 1e-12 * max(float(norms.max()) if norms.size else 0.0, 1e-300)
-    level_rows = [
-        np.arange(problem.level_rows[j].start, problem.level_rows[j].stop) for j in hard_levels
-    ]
-    held = [rows[big[rows]] for rows in level_rows]
-    trivially_unattained = [
-        j
-        for j, rows in zip(hard_levels, level_rows, strict=False)
-        if np.any(np.abs(t[rows[~big[rows]]]) > 0)
-    ]
+    held = problem.held
+    stop = problem.level_rows[n_hard - 1].stop
 
     def build(*args, **kwargs) -> QPData:
         start = perf_counter()
@@ -100,17 +90,24 @@ def solve_staged(
             timer[0] += perf_counter() - start
         return qp
 
-    all_rows = np.concatenate(held) if held else np.zeros(0, dtype=np.intp)
+    unheld = ~held[:stop]
+    trivially_unattained = bool(unheld.any()) and bool((t[:stop][unheld] != 0).any())
     if not trivially_unattained:
-        solution = run(build(final_factors, effort, hard_rows=all_rows, description="all levels"))
+        rows = np.flatnonzero(held[:stop])
+        solution = run(build(final_factors, effort, hard_rows=rows, description="all levels"))
         if solution.ok:
             return StagedOutcome(solution.x, [])
         if solution.status == "failed":
             return StagedOutcome(None, [], failed=True)
-    unattained = list(trivially_unattained)
+    unattained: list[int] = []
     rows_so_far: list[NDArray[np.intp]] = []
     goals_so_far: list[Array] = []
-    for j, rows in zip(hard_levels, held, strict=False):
+    for j in range(n_hard):
+        level = problem.level_rows[j]
+        all_rows = np.arange(level.start, level.stop)
+        rows = all_rows[held[all_rows]]
+        if (t[all_rows[~held[all_rows]]] != 0).any():
+            unattained.append(j)
         if not rows.size:
             continue
         factors = np.zeros(t.shape[0])
@@ -122,10 +119,9 @@ def solve_staged(
         )
         if not solution.ok:
             return StagedOutcome(None, unattained, failed=True)
-        achieved = Gs[rows] @ solution.x
-        error = np.abs(achieved - t[rows]) / norms[rows]
-        if error.max() <= 10 * band:
-            goals_so_far.append(t[rows])
+        achieved = problem.Gn[rows] @ solution.x
+        if np.abs(achieved - problem.tn[rows]).max() <= 10 * band:
+            goals_so_far.append(problem.tn[rows])
         else:
             goals_so_far.append(achieved)
             if j not in unattained:

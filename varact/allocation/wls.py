@@ -73,9 +73,7 @@ class WeightedLeastSquares(ConstrainedAllocator):
 
     def convex(self, problem, lo_x, hi_x) -> ConvexSolution | None:  # noqa: D102
         factors = priority_row_factors(problem, self.gamma)
-        start = perf_counter()
-        qp = build_qp(problem, factors, self.effort, lo_x=lo_x, hi_x=hi_x)
-        self._build_time += perf_counter() - start
+        qp = self.bounded_qp(lambda: build_qp(problem, factors, self.effort), lo_x, hi_x)
         start = perf_counter()
         y, working, iterations = solve_box_qp(
             qp.H, qp.h, qp.lo, qp.hi, self._working_set if self.warm_start else None
@@ -87,4 +85,6 @@ class WeightedLeastSquares(ConstrainedAllocator):
             raise SolveFailed(f"active set did not converge in {iterations} iterations")
         self._working_set = working
         x = qp.x_from_y(snap(y, qp.lo, qp.hi))
+        if not self.need_key:
+            return ConvexSolution(x, ())
         return ConvexSolution(x, (objective_value(problem, x, factors, self.effort),))
