@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_array, as_finite_float, check_positive
 from varact.errors import ValidationError
+from varact.guidance.frenet import wrap_angle
 
 __all__ = ["LawDecision", "LawSelector", "SwitchEvent", "actuation_measures", "forward_axis"]
 
@@ -147,7 +148,7 @@ def forward_axis(A: ArrayLike, lower: ArrayLike | None = None,
             preference = e[0] if abs(e[0]) > 1e-12 else e[1]
     if preference < 0:
         e = -e
-    return math.atan2(e[1], e[0])
+    return wrap_angle(math.atan2(e[1], e[0]))
 
 
 def actuation_measures(A: ArrayLike, length_scale: float = 1.0) -> dict[str, float]:
@@ -177,10 +178,10 @@ class LawSelector:
     Parameters
     ----------
     on_threshold
-        A measure must exceed this to switch a condition on (default 0.05: e.g. two
-        perpendicular thrusters at efficiencies 0.23 each).
+        A measure must exceed this to switch a condition on (default 0.1: e.g. two
+        perpendicular unit thrusters at efficiencies 0.32 each, or one of them at 0.1).
     off_threshold
-        ... and fall below this to switch it off again (default 0.02); must be
+        ... and fall below this to switch it off again (default 0.05); must be
         < ``on_threshold``.
     length_scale
         [m] dividing the torque row; default: the largest torque arm of the first matrix seen
@@ -194,7 +195,7 @@ class LawSelector:
         The last decision.
     """
 
-    def __init__(self, on_threshold: float = 0.05, off_threshold: float = 0.02,
+    def __init__(self, on_threshold: float = 0.1, off_threshold: float = 0.05,
                  length_scale: float | None = None):
         self.on_threshold = check_positive("on_threshold", on_threshold)
         self.off_threshold = check_positive("off_threshold", off_threshold)
