@@ -145,8 +145,9 @@ class LawC:
         sb = math.sin(beta)
         w_speed, w_course, w_orient = self.weights
         tasks = [
-            Task("speed", np.array([[cb, sb, 0.0]]), np.array([nu_dot_d]), 1, w_speed),
-            Task("course", np.array([[-sb, cb, 0.0]]), np.array([nu * beta_dot_d]), 1, w_course),
+            Task._trusted("speed", np.array([[cb, sb, 0.0]]), np.array([nu_dot_d]), 1, w_speed),
+            Task._trusted("course", np.array([[-sb, cb, 0.0]]), np.array([nu * beta_dot_d]), 1,
+                          w_course),
         ]
         info: dict[str, float] = {
             "delta": delta, "delta_dot": delta_dot, "nu_ref": nu_ref,
@@ -168,7 +169,7 @@ class LawC:
             theta_d, theta_d_dot, theta_d_ddot = self.orientation.reference(context)
             r_dot_d = (theta_d_ddot + self.k1 * (theta_d_dot - r)
                        + self.k0 * wrap_angle(theta_d - theta_m))
-            tasks.append(Task("orientation", _YAW_ROW, np.array([r_dot_d]), 2, w_orient))
+            tasks.append(Task._trusted("orientation", _YAW_ROW, np.array([r_dot_d]), 2, w_orient))
             info["theta_d"] = theta_d
             info["r_dot_d"] = r_dot_d
         finished = errors.at_end and self.target.end == "stop"

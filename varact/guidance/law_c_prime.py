@@ -275,12 +275,13 @@ class LawCPrime:
         nu = errors.nu
         delta, delta_dot, _ = self.approach.rates(errors.y1, errors.y1_dot)
         w_speed, w_course = self.weights
-        speed_task = Task("speed", np.array([[ca, sa, 0.0]]), np.array([forward]), 1, w_speed)
+        speed_task = Task._trusted("speed", np.array([[ca, sa, 0.0]]), np.array([forward]), 1,
+                                   w_speed)
         finished = errors.at_end and self.target.end == "stop"
         if nu < self.min_speed:
             heading_d = errors.theta_c + delta - alpha
             r_dot = -self.k1 * r + self.k0 * wrap_angle(heading_d - theta_m)
-            course = Task("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
+            course = Task._trusted("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
             return TaskStack((speed_task, course), self.name, errors, finished,
                              {"delta": delta, "delta_dot": delta_dot, "low_speed": True})
         state_array = np.array([x, y, theta_m, u, v, r])
@@ -318,7 +319,7 @@ class LawCPrime:
                + self.k0 * wrap_angle(delta - psi))
         r_dot = float(rhs / factor)
         b0, b1, factor = float(b0), float(b1), float(factor)
-        course = Task("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
+        course = Task._trusted("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
         info = {
             "delta": delta, "delta_dot": delta_dot, "delta_ddot": delta_ddot,
             "beta_dot": beta_dot, "beta_ddot": b0 + b1 * r_dot, "factor": factor,

@@ -8,6 +8,7 @@ r_dot)`` [m/s^2, m/s^2, rad/s^2]. Allocation turns it into a task on the forces 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -16,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_array
-from varact.errors import ValidationError
+from varact.errors import GuidanceError, ValidationError
 from varact.guidance.virtual_target import PathErrors
 
 __all__ = ["Task", "TaskStack"]
@@ -78,6 +79,23 @@ class Task:
         object.__setattr__(self, "target", target)
         object.__setattr__(self, "priority", int(self.priority))
         object.__setattr__(self, "weight", weight)
+
+    @classmethod
+    def _trusted(cls, name: str, S: NDArray[np.float64], target: NDArray[np.float64],
+                 priority: int, weight: float) -> Task:
+        """Build a task from arrays made by the laws, skipping the full validation.
+
+        For the per-step path: shapes are known, only the target's finiteness is checked.
+        """
+        if not all(math.isfinite(value) for value in target.tolist()):
+            raise GuidanceError(f"task {name!r}: non-finite target {target}")
+        task = object.__new__(cls)
+        object.__setattr__(task, "name", name)
+        object.__setattr__(task, "S", S)
+        object.__setattr__(task, "target", target)
+        object.__setattr__(task, "priority", priority)
+        object.__setattr__(task, "weight", weight)
+        return task
 
     @property
     def rows(self) -> int:
