@@ -9,7 +9,7 @@ from matplotlib.quiver import Quiver
 from varact.errors import ValidationError
 from varact.plant import crab3, supply_vessel, twin_propeller
 from varact.viz import plot_trajectory
-from varact.viz.trajectory import body_scale_for, hull_outline, hull_size
+from varact.viz.trajectory import auto_arrow_scale, body_scale_for, hull_outline, hull_size
 
 
 def _patches(ax, gid):
@@ -62,7 +62,7 @@ def test_lost_thrusters_greyed_and_crossed_after_the_fault(result, synth):
 
 def test_arrow_lengths_proportional_to_thrust_and_along_the_thruster(result):
     times = [2.0, 11.0, 27.0]
-    ax = plot_trajectory(result, poses=times, body_scale=1.0).axes[0]
+    ax = plot_trajectory(result, poses=times, body_scale=1.0, arrow_scale=1.0).axes[0]
     frame = result.timeseries
     vehicle = result.vehicle
     a = hull_size(vehicle)
@@ -81,6 +81,32 @@ def test_arrow_lengths_proportional_to_thrust_and_along_the_thruster(result):
     row = frame.iloc[int(np.argmin(np.abs(frame["t"] - times[0])))]
     lengths = np.hypot(q.U, q.V)
     assert lengths[0] / lengths[2] == pytest.approx(abs(row.thrust_0 / row.thrust_2))
+
+
+def test_small_thrusts_get_magnified_arrows_and_a_note(synth):
+    res = synth.make()
+    for i in range(res.n_thrusters):
+        res.timeseries[f"thrust_{i}"] *= 0.05  # at most 0.05 N of 2 N
+    ax = plot_trajectory(res, poses=[3.0], body_scale=1.0).axes[0]
+    (quiver,) = _quivers(ax)
+    row = res.timeseries.iloc[30]
+    ratio = np.abs(row[[f"thrust_{i}" for i in range(3)]].to_numpy(dtype=float)) / 2.0
+    expected = auto_arrow_scale(float(np.max(np.abs(res.thrusts())[30] / 2.0)))
+    assert expected > 1.0
+    lengths = np.hypot(quiver.U, quiver.V)
+    assert np.allclose(lengths, ratio * hull_size(res.vehicle) * expected)
+    assert any(t.get_text() == f"thrust arrows x{expected:g}" for t in ax.texts)
+
+
+def test_auto_arrow_scale_is_round_and_bounded():
+    assert auto_arrow_scale(0.6) == 1.0
+    assert auto_arrow_scale(0.0) == 1.0
+    assert auto_arrow_scale(float("nan")) == 1.0
+    for ratio in (0.2, 0.05, 0.013, 0.0004):
+        k = auto_arrow_scale(ratio)
+        assert 0.2 <= k * ratio <= 0.5
+        mantissa = k / 10 ** np.floor(np.log10(k))
+        assert round(mantissa, 9) in (1.0, 2.0, 5.0)
 
 
 def test_effective_arrows_vanish_for_a_lost_thruster(result, synth):

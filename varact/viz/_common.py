@@ -11,6 +11,7 @@ from matplotlib.axes import Axes
 from numpy.typing import NDArray
 
 from varact.errors import ValidationError
+from varact.sim.columns import efficiency_column, thrust_column
 from varact.sim.result import SimEvent, SimulationResult
 from varact.viz.style import EVENT_STYLES
 
@@ -20,10 +21,12 @@ __all__ = [
     "collect_events",
     "column",
     "default_title",
+    "efficiency_array",
     "event_label",
     "force_unit",
     "mark_events",
     "result_labels",
+    "thrust_array",
 ]
 
 #: the events drawn as vertical lines by default (fallbacks can happen at every step)
@@ -140,3 +143,22 @@ def default_title(results: Sequence[SimulationResult]) -> str:
     if len(results) == 1:
         return f"{label} ({results[0].allocator})" if label else str(results[0].allocator)
     return label
+
+
+def thrust_array(result: SimulationResult, effective: bool) -> NDArray[np.float64]:
+    """Thrust per step and thruster (steps, n) [N], times the efficiency if ``effective``."""
+    frame = result.timeseries
+    n = result.vehicle.n_thrusters
+    columns = [frame[thrust_column(i)].to_numpy(dtype=float) if thrust_column(i) in frame
+               else np.zeros(len(frame)) for i in range(n)]
+    thrust = np.column_stack(columns) if n else np.zeros((len(frame), 0))
+    return thrust * efficiency_array(result) if effective else thrust
+
+
+def efficiency_array(result: SimulationResult) -> NDArray[np.float64]:
+    """True efficiency per step and thruster (steps, n) (ones where not recorded)."""
+    frame = result.timeseries
+    n = result.vehicle.n_thrusters
+    columns = [frame[efficiency_column(i)].to_numpy(dtype=float)
+               if efficiency_column(i) in frame else np.ones(len(frame)) for i in range(n)]
+    return np.column_stack(columns) if n else np.zeros((len(frame), 0))

@@ -12,12 +12,23 @@ from matplotlib.animation import FuncAnimation
 from matplotlib.axes import Axes
 
 from varact.errors import ValidationError, VaractError
-from varact.sim.columns import efficiency_column, thrust_column
 from varact.sim.result import SimulationResult
 from varact.viz._atomic import atomic_write
-from varact.viz._common import as_results, column, default_title
+from varact.viz._common import (
+    as_results,
+    column,
+    default_title,
+    efficiency_array,
+    thrust_array,
+)
 from varact.viz.style import LABELS, PATH_COLOR, result_color
-from varact.viz.trajectory import _extent, body_scale_for, draw_vehicle, hull_size
+from varact.viz.trajectory import (
+    _extent,
+    auto_arrow_scale,
+    body_scale_for,
+    draw_vehicle,
+    hull_size,
+)
 
 __all__ = ["MissingDependencyError", "animate", "pillow_available"]
 
@@ -56,6 +67,7 @@ def animate(
     dpi: int = 80,
     path_samples: int = 400,
     body_scale: float | None = None,
+    arrow_scale: float | None = None,
     effective: bool = False,
 ) -> Path:
     """Write a GIF of the vehicle following the path, with its thrust arrows and its trail.
@@ -76,8 +88,9 @@ def animate(
         Resolution of the frames.
     path_samples
         Number of points the path is sampled at.
-    body_scale, effective
-        As for :func:`varact.viz.plot_trajectory`.
+    body_scale, arrow_scale, effective
+        As for :func:`varact.viz.plot_trajectory` (the automatic arrow scale looks at every
+        frame).
 
     Returns
     -------
@@ -111,19 +124,20 @@ def animate(
         raise ValidationError("result.timeseries", "at least one row", "an empty time series")
     x, y, theta = column(item, "x"), column(item, "y"), column(item, "theta_m")
     vehicle = item.vehicle
-    frame = item.timeseries
     n = vehicle.n_thrusters
-    thrust = np.column_stack([frame[thrust_column(i)].to_numpy(dtype=float)
-                              for i in range(n)])
-    eff = np.column_stack([frame[efficiency_column(i)].to_numpy(dtype=float)
-                           if efficiency_column(i) in frame else np.ones(len(frame))
-                           for i in range(n)])
+    eff = efficiency_array(item)
+    thrust = thrust_array(item, effective)
     indices = np.unique(np.linspace(0, t.size - 1, min(t.size, int(max_frames))).round()
                         .astype(int))
     paths = [item.path] if item.path is not None else []
     scale = body_scale if body_scale is not None else body_scale_for(
         vehicle, _extent([item], paths, path_samples))
     color = result_color(0)
+    if arrow_scale is None:
+        limits = np.array([max(abs(tr.f_min), abs(tr.f_max)) for tr in vehicle.thrusters])
+        ratios = np.abs(thrust[indices]) / limits if n else np.zeros(1)
+        arrow_scale = auto_arrow_scale(float(np.max(ratios, initial=0.0,
+                                                    where=np.isfinite(ratios))))
 
     fig, ax = plt.subplots(figsize=(6.0, 6.0), dpi=dpi, layout="constrained")
     try:
@@ -149,9 +163,8 @@ def animate(
             trail.set_data(x[: k + 1], y[: k + 1])
             clock.set_text(f"t = {t[k]:.1f} s")
             if np.isfinite(x[k]) and np.isfinite(y[k]) and np.isfinite(theta[k]):
-                force = thrust[k] * eff[k] if effective else thrust[k]
-                parts = draw_vehicle(ax, vehicle, (x[k], y[k], theta[k]), force, eff[k],
-                                     color, scale)
+                parts = draw_vehicle(ax, vehicle, (x[k], y[k], theta[k]), thrust[k], eff[k],
+                                     color, scale, arrow_scale)
                 drawn.extend([parts["hull"], *parts["thrusters"], *parts["crosses"]])
                 if parts["arrows"] is not None:
                     drawn.append(parts["arrows"])

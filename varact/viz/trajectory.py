@@ -14,17 +14,33 @@ from matplotlib.patches import Polygon
 from numpy.typing import NDArray
 
 from varact.errors import ValidationError
-from varact.sim.columns import efficiency_column, thrust_column
 from varact.sim.result import SimulationResult
-from varact.viz._common import as_results, column, default_title, event_label, result_labels
+from varact.viz._common import (
+    as_results,
+    column,
+    default_title,
+    efficiency_array,
+    event_label,
+    result_labels,
+    thrust_array,
+)
 from varact.viz.style import EVENT_STYLES, LABELS, LOST_COLOR, PATH_COLOR, result_color
 
-__all__ = ["body_scale_for", "draw_vehicle", "hull_outline", "hull_size", "plot_trajectory"]
+__all__ = [
+    "auto_arrow_scale",
+    "body_scale_for",
+    "draw_vehicle",
+    "hull_outline",
+    "hull_size",
+    "plot_trajectory",
+]
 
 #: below this fraction of the plot extent, the vehicle is drawn magnified
 _SMALLEST_FRACTION = 0.02
 #: the size (fraction of the extent) a magnified vehicle is drawn at
 _MAGNIFIED_FRACTION = 0.04
+#: below this |thrust| / limit ratio (largest drawn), the arrows are magnified
+_SMALL_THRUST = 0.25
 
 
 def hull_size(vehicle: Any) -> float:
@@ -70,6 +86,7 @@ def draw_vehicle(
     efficiency: Sequence[float] | None = None,
     color: str = "k",
     scale: float = 1.0,
+    arrow_scale: float = 1.0,
 ) -> dict[str, Any]:
     """Draw the vehicle at ``pose = (x, y, theta_m)`` with its thrusters and thrust arrows.
 
@@ -83,14 +100,17 @@ def draw_vehicle(
         Position [m] and heading [rad].
     thrust
         Thrust of each thruster [N]; each arrow starts at the thruster, points along its
-        force on the vehicle and is ``|f_i| / max(|f_min|, f_max) * a * scale`` long (a full
-        thrust arrow is one hull half-length ``a``). ``None``: no arrows.
+        force on the vehicle and is ``|f_i| / max(|f_min|, f_max) * a * scale * arrow_scale``
+        long (with ``arrow_scale = 1`` a full-thrust arrow is one hull half-length ``a``).
+        ``None``: no arrows.
     efficiency
         Efficiency of each thruster; 0 draws it greyed and crossed (lost). Default: all 1.
     color
         Colour of the hull, the thrusters and the arrows.
     scale
         Magnification of the drawing (1 = true size).
+    arrow_scale
+        Extra magnification of the thrust arrows.
 
     Returns
     -------
@@ -131,7 +151,7 @@ def draw_vehicle(
     if thrust is not None:
         force = np.asarray(thrust, dtype=float)
         limits = np.array([max(abs(t.f_min), abs(t.f_max)) for t in vehicle.thrusters])
-        lengths = np.where(np.isfinite(force), force, 0.0) / limits * a * scale
+        lengths = np.where(np.isfinite(force), force, 0.0) / limits * a * scale * arrow_scale
         vectors = directions * lengths[:, None]
         colors = [LOST_COLOR if lost[i] else color for i in range(n)]
         arrows = ax.quiver(positions[:, 0], positions[:, 1], vectors[:, 0], vectors[:, 1],
@@ -150,6 +170,20 @@ def _pose_indices(times: NDArray[np.float64], poses: int | Sequence[float]) -> l
         return sorted({int(i) for i in np.linspace(0, times.size - 1, int(poses)).round()})
     wanted = np.asarray(poses, dtype=float).ravel()
     return [int(np.argmin(np.abs(times - value))) for value in wanted]
+
+
+def auto_arrow_scale(ratio: float) -> float:
+    """Arrow magnification for the largest drawn ``|thrust| / limit`` ratio.
+
+    1 (a full-thrust arrow is one hull half-length) unless the largest drawn thrust is below
+    a quarter of its limit: the arrows are then magnified (by a round 1, 2 or 5 times a power
+    of ten) so that the largest one is about half a hull half-length, and stay readable.
+    """
+    if not math.isfinite(ratio) or ratio <= 0 or ratio >= _SMALL_THRUST:
+        return 1.0
+    wanted = 0.5 / ratio
+    decade = 10.0 ** math.floor(math.log10(wanted))
+    return max(step * decade for step in (1.0, 2.0, 5.0) if step * decade <= wanted)
 
 
 def _extent(results: Sequence[SimulationResult], paths: list[Any], samples: int) -> float:
@@ -177,6 +211,7 @@ def plot_trajectory(
     path_samples: int = 400,
     effective: bool = False,
     body_scale: float | None = None,
+    arrow_scale: float | None = None,
     event_kinds: Sequence[str] = ("fault",),
     title: str | None = None,
 ) -> Figure:
@@ -199,6 +234,11 @@ def plot_trajectory(
     body_scale
         Magnification of the drawn vehicle; default: true size, unless the vehicle would be
         smaller than 2 % of the plot (it is then magnified, and the factor written on the plot).
+    arrow_scale
+        Magnification of the thrust arrows (a full-thrust arrow is ``arrow_scale`` hull
+        half-lengths); default: 1, unless all drawn thrusts are below a quarter of their
+        limits (then :func:`auto_arrow_scale`, and the factor is written on the plot). The
+        same factor is used for every overlaid result, so their arrows compare.
     event_kinds
         Kinds of events marked on the tracks (at the position at the event's time).
     title
@@ -225,6 +265,18 @@ def plot_trajectory(
     extent = _extent(items, paths, path_samples)
     scales = set()
     annotated: set[tuple[float, str]] = set()
+    drawn = []
+    for result in items:
+        indices = _pose_indices(column(result, "t"), poses)
+        drawn.append((indices, thrust_array(result, effective), efficiency_array(result)))
+    if arrow_scale is None:
+        ratios = [0.0]
+        for result, (indices, thrust, _) in zip(items, drawn, strict=True):
+            limits = np.array([max(abs(t.f_min), abs(t.f_max)) for t in result.vehicle.thrusters])
+            if indices and limits.size:
+                values = np.abs(thrust[indices]) / limits
+                ratios.append(float(np.max(values, initial=0.0, where=np.isfinite(values))))
+        arrow_scale = auto_arrow_scale(max(ratios))
     for index, result in enumerate(items):
         color = result_color(index)
         t = column(result, "t")
@@ -236,19 +288,12 @@ def plot_trajectory(
         vehicle = result.vehicle
         scale = body_scale if body_scale is not None else body_scale_for(vehicle, extent)
         scales.add(round(scale, 3))
-        n = vehicle.n_thrusters
-        frame = result.timeseries
-        thrust = np.column_stack([frame[thrust_column(i)].to_numpy(dtype=float)
-                                  if thrust_column(i) in frame else np.zeros(len(frame))
-                                  for i in range(n)]) if n else np.zeros((len(frame), 0))
-        eff = np.column_stack([frame[efficiency_column(i)].to_numpy(dtype=float)
-                               if efficiency_column(i) in frame else np.ones(len(frame))
-                               for i in range(n)]) if n else np.zeros((len(frame), 0))
-        for k in _pose_indices(t, poses):
+        indices, thrust, eff = drawn[index]
+        for k in indices:
             if not (np.isfinite(x[k]) and np.isfinite(y[k]) and np.isfinite(theta[k])):
                 continue
-            force = thrust[k] * eff[k] if effective else thrust[k]
-            draw_vehicle(ax, vehicle, (x[k], y[k], theta[k]), force, eff[k], color, scale)
+            draw_vehicle(ax, vehicle, (x[k], y[k], theta[k]), thrust[k], eff[k], color, scale,
+                         arrow_scale)
         for event in result.events:
             if event.kind not in event_kinds or t.size == 0:
                 continue
@@ -265,11 +310,15 @@ def plot_trajectory(
                 ax.annotate(f"{event_label(event, vehicle)} t={event.time:g} s", (px, py),
                             xytext=(6, 6), textcoords="offset points", fontsize=8,
                             color=marker_color, zorder=8)
+    notes = []
     magnified = sorted(s for s in scales if s != 1.0)
     if magnified:
-        text = ", ".join(f"x{s:g}" for s in magnified)
-        ax.text(0.01, 0.01, f"vehicle drawn {text}", transform=ax.transAxes, fontsize=8,
-                color="0.3", ha="left", va="bottom")
+        notes.append("vehicle drawn " + ", ".join(f"x{s:g}" for s in magnified))
+    if arrow_scale != 1.0 and any(indices for indices, _, _ in drawn):
+        notes.append(f"thrust arrows x{arrow_scale:g}")
+    if notes:
+        ax.text(0.01, 0.01, "; ".join(notes), transform=ax.transAxes, fontsize=8,
+                color="0.3", ha="left", va="bottom", gid="scale-note")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(LABELS["x"])
     ax.set_ylabel(LABELS["y"])
