@@ -11,6 +11,7 @@ Equations: DESIGN.md (section guidance) and the source report, sections 2.1-3.3.
 
 from varact.guidance import paths
 from varact.guidance.approach import ApproachAngle
+from varact.guidance.follower import PathFollower
 from varact.guidance.frenet import (
     course_error,
     error_accelerations,
@@ -73,6 +74,7 @@ __all__ = [
     "Parametric",
     "Path",
     "PathErrors",
+    "PathFollower",
     "PathPoint",
     "SpeedReference",
     "Spline",

@@ -1,0 +1,99 @@
+"""PathFollower: the selector and both laws in one closed loop (exact allocation)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from varact.guidance import Circle, FixedHeading, Line, PathFollower, wrap_angle
+from varact.plant import RigidBody, Thruster, crab3, twin_propeller
+
+
+def allocate(stack, dynamics, A, state):
+    """Level 1 exactly (least squares), level 2 in the null space of level 1."""
+    M_inv = np.asarray(dynamics.M_inv)
+    bias = dynamics.bias(state)
+    forces = np.zeros(A.shape[1])
+    null = np.eye(A.shape[1])
+    for level in stack.priorities:
+        S, target, _ = stack.level(level)
+        G = S @ M_inv @ A
+        residual = target + S @ M_inv @ bias - G @ forces
+        step, *_ = np.linalg.lstsq(G @ null, residual, rcond=1e-9)
+        forces = forces + null @ step
+        null = null @ (np.eye(null.shape[1]) - np.linalg.pinv(G @ null, rcond=1e-9) @ (G @ null))
+    return forces
+
+
+def run(follower, vehicle, state, t_end, efficiency=None, dt=0.01):
+    follower.reset(state)
+    stacks = []
+    for k in range(int(round(t_end / dt))):
+        t = k * dt
+        d = np.ones(vehicle.n_thrusters) if efficiency is None else efficiency(t)
+        A = vehicle.geometry * d
+        stack = follower.tasks(t, state, A, vehicle.lower, vehicle.upper)
+        stacks.append(stack)
+        forces = allocate(stack, vehicle.dynamics, A, state) if len(stack) else np.zeros(
+            vehicle.n_thrusters)
+        state = _rk4(vehicle.dynamics, A, state, forces, dt)
+        follower.advance(state, dt)
+    return state, stacks
+
+
+def _rk4(dynamics, A, state, forces, dt):
+    tau = A @ forces
+
+    def f(z):
+        x, y, theta, u, v, r = z
+        c, s = math.cos(theta), math.sin(theta)
+        return np.array([u * c - v * s, u * s + v * c, r,
+                         *dynamics.accelerations(z, tau)])
+
+    k1 = f(state)
+    k2 = f(state + 0.5 * dt * k1)
+    k3 = f(state + 0.5 * dt * k2)
+    k4 = f(state + dt * k3)
+    return state + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def test_crab3_loses_a_thruster_and_keeps_following_the_circle():
+    vehicle = crab3(f_max=50.0)
+    follower = PathFollower(Circle((0, 0), 10.0), vehicle.dynamics, speed=1.0,
+                            orientation=FixedHeading(0.5))
+
+    def efficiency(t):
+        return np.array([0.0 if t >= 20.0 else 1.0, 1.0, 1.0])
+
+    state, stacks = run(follower, vehicle, np.array([12.0, -2.0, 0.0, 0.3, 0.0, 0.0]), 40.0,
+                        efficiency)
+    assert [(e.previous, e.new) for e in follower.events] == [
+        (None, "C+orientation"), ("C+orientation", "C")]
+    assert follower.events[1].time == pytest.approx(20.0)
+    before = stacks[1999]
+    assert before.names == ("speed", "course", "orientation")
+    assert abs(before.errors.y1) < 1e-3 and abs(wrap_angle(before.info["theta_d"] - 0.5)) < 1e-2
+    after = stacks[-1]
+    assert after.names == ("speed", "course") and after.law == "C"
+    assert abs(after.errors.y1) < 1e-3 and abs(after.errors.nu - 1.0) < 1e-3
+
+
+def test_twin_propeller_uses_c_prime_and_converges():
+    vehicle = twin_propeller()
+    follower = PathFollower(Line((-20, 0), (400, 0)), vehicle.dynamics, speed=1.5)
+    state, stacks = run(follower, vehicle, np.array([0.0, 6.0, 0.5, 0.5, 0.0, 0.0]), 40.0)
+    assert [e.new for e in follower.events] == ["C'"]
+    assert stacks[-1].law == "C'" and abs(stacks[-1].errors.y1) < 2e-2
+
+
+def test_c_prime_unavailable_for_frictionless_body_is_reported_not_raised():
+    thrusters = [Thruster.from_polar(1.0, b, -math.pi / 2, f_min=-2.0, f_max=2.0)
+                 for b in (math.pi / 2, -math.pi / 2)]
+    A = np.column_stack([t.column for t in thrusters])
+    follower = PathFollower(Line((0, 0), (100, 0)), RigidBody(), speed=1.0)
+    stack = follower.tasks(0.0, np.array([1.0, 2.0, 0.0, 1.0, 0.0, 0.0]), A)
+    assert stack.law == "none" and len(stack) == 0
+    assert "preferential direction" in stack.info["reason"]
+    assert follower.events[-1].new == "none"
+    single = follower.tasks(0.1, np.array([1.0, 2.0, 0.0, 1.0, 0.0, 0.0]), A * [1.0, 0.0])
+    assert single.law == "none" and "cannot be followed" in single.info["reason"]

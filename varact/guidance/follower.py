@@ -1,0 +1,157 @@
+"""One object per mission: virtual-target state, law selection and the laws together.
+
+:class:`PathFollower` is what a closed loop calls once per control step: it keeps the target's
+arc length ``s``, asks a :class:`LawSelector` which law the current actuation allows, and
+evaluates :class:`LawC` (with or without orientation) or :class:`LawCPrime` (with the forward
+axis the selector found). When no law applies (rank <= 1, or C' impossible for this model) it
+returns an empty task stack with law ``"none"`` and records why, instead of raising.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from numpy.typing import ArrayLike
+
+from varact._validation import as_finite_float
+from varact.errors import LawUnavailableError, ValidationError
+from varact.guidance.approach import ApproachAngle
+from varact.guidance.law_c import LawC
+from varact.guidance.law_c_prime import LawCPrime
+from varact.guidance.orientation import OrientationTarget
+from varact.guidance.paths.base import Path
+from varact.guidance.selector import LawDecision, LawSelector, SwitchEvent
+from varact.guidance.speed import SpeedReference, as_speed_reference
+from varact.guidance.tasks import TaskStack
+from varact.guidance.virtual_target import VirtualTarget
+
+__all__ = ["PathFollower"]
+
+
+class PathFollower:
+    """Guidance for one vehicle on one path, switching laws as the actuation changes.
+
+    Parameters
+    ----------
+    path
+        A :class:`~varact.guidance.paths.Path` (a :class:`VirtualTarget` is built with
+        ``k_s`` and ``end``) or a ready :class:`VirtualTarget`.
+    dynamics
+        The vehicle's dynamics model (needed by law C').
+    speed
+        Speed reference [m/s] shared by both laws (default 1).
+    orientation
+        Optional orientation target for law C when the actuation has rank 3.
+    approach
+        Approach angle shared by both laws (default ``ApproachAngle()``).
+    selector
+        Law selector (default ``LawSelector()``).
+    law_c_options, law_c_prime_options
+        Extra keyword arguments for :class:`LawC` (``k_nu``, ``k_psi``, ``k1``, ``k0``, ...)
+        and :class:`LawCPrime` (``k_u``, ``k1``, ``k0``, ...).
+    k_s, end
+        Virtual-target gain [1/s] and end behaviour when ``path`` is a path.
+
+    Attributes
+    ----------
+    s : float | None
+        Current target arc length [m] (None until :meth:`reset`).
+    events : list[SwitchEvent]
+        Law switches, including "C' unavailable for this model" ones.
+    """
+
+    def __init__(
+        self,
+        path: Path | VirtualTarget,
+        dynamics: object,
+        speed: float | SpeedReference = 1.0,
+        orientation: OrientationTarget | None = None,
+        approach: ApproachAngle | None = None,
+        selector: LawSelector | None = None,
+        law_c_options: Mapping[str, Any] | None = None,
+        law_c_prime_options: Mapping[str, Any] | None = None,
+        k_s: float = 1.0,
+        end: str = "stop",
+    ):
+        if isinstance(path, VirtualTarget):
+            self.target = path
+        elif isinstance(path, Path):
+            self.target = VirtualTarget(path, k_s=k_s, end=end)
+        else:
+            raise ValidationError("path", "a Path or a VirtualTarget", path)
+        self.dynamics = dynamics
+        self.speed = as_speed_reference(speed)
+        self.approach = approach if approach is not None else ApproachAngle()
+        self.selector = selector if selector is not None else LawSelector()
+        self.law_c = LawC(self.target, speed=self.speed, approach=self.approach,
+                          orientation=orientation, **dict(law_c_options or {}))
+        self._prime_options = dict(law_c_prime_options or {})
+        self._prime: LawCPrime | None = None
+        self._prime_error: str | None = None
+        self.s: float | None = None
+        self.events: list[SwitchEvent] = []
+        self._mode: str | None = None
+        self.decision: LawDecision | None = None
+
+    def reset(self, state: ArrayLike, s: float | None = None) -> float:
+        """Start a mission: the target at ``s`` or at the point closest to the vehicle."""
+        self.s = self.target.start(state) if s is None else as_finite_float("s", s)
+        self.selector.reset()
+        self.events.clear()
+        self._mode = None
+        return self.s
+
+    def _law_c_prime(self, forward_axis: float) -> LawCPrime | str:
+        """The C' law for this axis, or the reason it is unavailable."""
+        if self._prime is not None and self._prime.forward_axis == forward_axis:
+            return self._prime
+        try:
+            self._prime = LawCPrime(self.target, self.dynamics, forward_axis, speed=self.speed,
+                                    approach=self.approach, **self._prime_options)
+        except LawUnavailableError as error:
+            return str(error)
+        return self._prime
+
+    def _record(self, t: float, mode: str, reason: str) -> None:
+        if mode != self._mode:
+            self.events.append(SwitchEvent(t, self._mode, mode, reason))
+            self._mode = mode
+
+    def tasks(self, t: float, state: ArrayLike, A: ArrayLike, lower: ArrayLike | None = None,
+              upper: ArrayLike | None = None) -> TaskStack:
+        """Select the law for actuation ``A`` (3 x n) and evaluate it at ``state``."""
+        if self.s is None:
+            self.reset(state)
+        decision = self.selector.select(t, A, lower, upper)
+        self.decision = decision
+        if decision.law == "C":
+            self._record(t, decision.mode, decision.reason)
+            return self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
+        if decision.law == "C'":
+            law = self._law_c_prime(decision.forward_axis)
+            if isinstance(law, LawCPrime):
+                try:
+                    stack = law.tasks(t, state, self.s)
+                except LawUnavailableError as error:
+                    reason = str(error)
+                else:
+                    self._record(t, "C'", decision.reason)
+                    return stack
+            else:
+                reason = law
+        else:
+            reason = decision.reason
+        self._record(t, "none", reason)
+        errors = self.target.errors(state, self.s)
+        return TaskStack((), "none", errors, False, {"reason": reason})
+
+    def advance(self, state: ArrayLike, dt: float) -> bool:
+        """Move the target one control step ``dt`` [s]; return whether the end is reached."""
+        if self.s is None:
+            self.reset(state)
+        self.s, reached = self.target.advance(state, self.s, dt)
+        return reached and self.target.end == "stop"
+
+    def __repr__(self) -> str:
+        return f"PathFollower({self.target!r}, s={self.s}, mode={self._mode})"
