@@ -41,14 +41,14 @@ def test_standard_set_for_one_result(result, tmp_path):
 
 
 def test_several_results_each_overlay_both(results, tmp_path):
-    each = save_figures(results, tmp_path, prefix="cmp-")
+    each = save_figures(results, tmp_path, prefix="cmp-", dpi=60)
     assert [p.name for p in each] == [
         "cmp-trajectory.png", "cmp-tracking.png", "cmp-forces_pinv-zeta.png",
         "cmp-forces_qp.png", "cmp-efficiencies.png", "cmp-allocation_times.png"]
-    overlay = save_figures(results, tmp_path / "o", forces="overlay")
+    overlay = save_figures(results, tmp_path / "o", forces="overlay", dpi=60)
     assert "forces_overlay.png" in [p.name for p in overlay]
     assert not any(p.name.startswith("forces_q") for p in overlay)
-    both = save_figures(results, tmp_path / "b", forces="both")
+    both = save_figures(results, tmp_path / "b", forces="both", dpi=60)
     assert {"forces_qp.png", "forces_overlay.png"} <= {p.name for p in both}
     for path in both:
         _assert_real_png(path)
@@ -57,7 +57,7 @@ def test_several_results_each_overlay_both(results, tmp_path):
 
 def test_efficiencies_per_result_when_they_differ(results, tmp_path):
     results[1].timeseries["efficiency_2"] = 0.5
-    names = [p.name for p in save_figures(results, tmp_path)]
+    names = [p.name for p in save_figures(results, tmp_path, dpi=50)]
     assert "efficiencies_pinv-zeta.png" in names and "efficiencies_qp.png" in names
 
 

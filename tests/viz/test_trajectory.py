@@ -9,7 +9,13 @@ from matplotlib.quiver import Quiver
 from varact.errors import ValidationError
 from varact.plant import crab3, supply_vessel, twin_propeller
 from varact.viz import plot_trajectory
-from varact.viz.trajectory import auto_arrow_scale, body_scale_for, hull_outline, hull_size
+from varact.viz.trajectory import (
+    auto_arrow_scale,
+    body_scale_for,
+    hull_outline,
+    hull_size,
+    pose_thrust_ratios,
+)
 
 
 def _patches(ax, gid):
@@ -91,7 +97,7 @@ def test_small_thrusts_get_magnified_arrows_and_a_note(synth):
     (quiver,) = _quivers(ax)
     row = res.timeseries.iloc[30]
     ratio = np.abs(row[[f"thrust_{i}" for i in range(3)]].to_numpy(dtype=float)) / 2.0
-    expected = auto_arrow_scale(float(np.max(np.abs(res.thrusts())[30] / 2.0)))
+    expected = auto_arrow_scale([float(np.max(np.abs(res.thrusts())[30] / 2.0))])
     assert expected > 1.0
     lengths = np.hypot(quiver.U, quiver.V)
     assert np.allclose(lengths, ratio * hull_size(res.vehicle) * expected)
@@ -99,14 +105,24 @@ def test_small_thrusts_get_magnified_arrows_and_a_note(synth):
 
 
 def test_auto_arrow_scale_is_round_and_bounded():
-    assert auto_arrow_scale(0.6) == 1.0
-    assert auto_arrow_scale(0.0) == 1.0
-    assert auto_arrow_scale(float("nan")) == 1.0
+    assert auto_arrow_scale([0.6, 0.4]) == 1.0
+    assert auto_arrow_scale([0.0]) == 1.0
+    assert auto_arrow_scale([]) == 1.0
+    assert auto_arrow_scale([float("nan")]) == 1.0
     for ratio in (0.2, 0.05, 0.013, 0.0004):
-        k = auto_arrow_scale(ratio)
+        k = auto_arrow_scale([ratio, ratio])
         assert 0.2 <= k * ratio <= 0.5
         mantissa = k / 10 ** np.floor(np.log10(k))
         assert round(mantissa, 9) in (1.0, 2.0, 5.0)
+    # a full-thrust transient caps the magnification (no arrow beyond 3 hull half-lengths)
+    k = auto_arrow_scale([0.8, 0.05, 0.05, 0.05])
+    assert 1.0 < k and 0.8 * k <= 3.0
+    assert auto_arrow_scale([1.0, 0.01, 0.01]) == 2.0
+
+
+def test_pose_thrust_ratios(result):
+    thrust = np.array([[1.0, -0.5, 0.0], [np.nan, 0.2, -2.0]])
+    assert np.allclose(pose_thrust_ratios(thrust, result.vehicle), [0.5, 1.0])
 
 
 def test_effective_arrows_vanish_for_a_lost_thruster(result, synth):
@@ -177,7 +193,8 @@ def test_small_vehicle_on_a_large_path_is_magnified_and_says_so(result, synth):
     vehicle = result.vehicle
     assert body_scale_for(vehicle, 20.0) == 1.0
     scale = body_scale_for(vehicle, 1000.0)
-    assert scale * hull_size(vehicle) == pytest.approx(40.0)
+    assert 16.0 <= scale * hull_size(vehicle) <= 40.0  # 1.6 % to 4 % of the extent
+    assert scale == 20.0  # a round factor
     ax = plot_trajectory(result, body_scale=5.0).axes[0]
     hull = _patches(ax, "hull")[0]
     width = np.ptp(hull.get_xy()[:, 0]), np.ptp(hull.get_xy()[:, 1])

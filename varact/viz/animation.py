@@ -28,6 +28,7 @@ from varact.viz.trajectory import (
     body_scale_for,
     draw_vehicle,
     hull_size,
+    pose_thrust_ratios,
 )
 
 __all__ = ["MissingDependencyError", "animate", "pillow_available"]
@@ -124,7 +125,6 @@ def animate(
         raise ValidationError("result.timeseries", "at least one row", "an empty time series")
     x, y, theta = column(item, "x"), column(item, "y"), column(item, "theta_m")
     vehicle = item.vehicle
-    n = vehicle.n_thrusters
     eff = efficiency_array(item)
     thrust = thrust_array(item, effective)
     indices = np.unique(np.linspace(0, t.size - 1, min(t.size, int(max_frames))).round()
@@ -134,10 +134,7 @@ def animate(
         vehicle, _extent([item], paths, path_samples))
     color = result_color(0)
     if arrow_scale is None:
-        limits = np.array([max(abs(tr.f_min), abs(tr.f_max)) for tr in vehicle.thrusters])
-        ratios = np.abs(thrust[indices]) / limits if n else np.zeros(1)
-        arrow_scale = auto_arrow_scale(float(np.max(ratios, initial=0.0,
-                                                    where=np.isfinite(ratios))))
+        arrow_scale = auto_arrow_scale(pose_thrust_ratios(thrust[indices], vehicle))
 
     fig, ax = plt.subplots(figsize=(6.0, 6.0), dpi=dpi, layout="constrained")
     try:

@@ -11,7 +11,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from varact.errors import ValidationError
 from varact.sim.result import SimulationResult
@@ -33,6 +33,7 @@ __all__ = [
     "hull_outline",
     "hull_size",
     "plot_trajectory",
+    "pose_thrust_ratios",
 ]
 
 #: below this fraction of the plot extent, the vehicle is drawn magnified
@@ -41,6 +42,8 @@ _SMALLEST_FRACTION = 0.02
 _MAGNIFIED_FRACTION = 0.04
 #: below this |thrust| / limit ratio (largest drawn), the arrows are magnified
 _SMALL_THRUST = 0.25
+#: longest magnified arrow, in hull half-lengths
+_LONGEST_ARROW = 3.0
 
 
 def hull_size(vehicle: Any) -> float:
@@ -65,12 +68,18 @@ def body_scale_for(vehicle: Any, extent: float) -> float:
     """Magnification of the drawn vehicle so it stays visible on a plot ``extent`` [m] wide.
 
     1 (true size) unless the hull is smaller than 2 % of the extent, in which case it is
-    drawn at 4 % of it.
+    magnified to about 4 % of it (the factor rounded down to 1, 2 or 5 times a power of ten).
     """
     a = hull_size(vehicle)
     if extent > 0 and a < _SMALLEST_FRACTION * extent:
-        return _MAGNIFIED_FRACTION * extent / a
+        return _round_down(_MAGNIFIED_FRACTION * extent / a)
     return 1.0
+
+
+def _round_down(value: float) -> float:
+    """The largest of 1, 2 or 5 times a power of ten that is <= ``value`` (``value > 0``)."""
+    decade = 10.0 ** math.floor(math.log10(value))
+    return max(step * decade for step in (1.0, 2.0, 5.0) if step * decade <= value)
 
 
 def _rotate(points: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
@@ -172,18 +181,37 @@ def _pose_indices(times: NDArray[np.float64], poses: int | Sequence[float]) -> l
     return [int(np.argmin(np.abs(times - value))) for value in wanted]
 
 
-def auto_arrow_scale(ratio: float) -> float:
-    """Arrow magnification for the largest drawn ``|thrust| / limit`` ratio.
+def pose_thrust_ratios(thrust: NDArray[np.float64], vehicle: Any) -> NDArray[np.float64]:
+    """Largest ``|thrust_i| / max(|f_min|, f_max)`` over the thrusters, per row of ``thrust``.
 
-    1 (a full-thrust arrow is one hull half-length) unless the largest drawn thrust is below
-    a quarter of its limit: the arrows are then magnified (by a round 1, 2 or 5 times a power
-    of ten) so that the largest one is about half a hull half-length, and stay readable.
+    Non-finite thrusts count as 0.
     """
-    if not math.isfinite(ratio) or ratio <= 0 or ratio >= _SMALL_THRUST:
+    limits = np.array([max(abs(t.f_min), abs(t.f_max)) for t in vehicle.thrusters])
+    rows = np.atleast_2d(np.asarray(thrust, dtype=float))
+    if rows.size == 0:
+        return np.zeros(rows.shape[0])
+    values = np.where(np.isfinite(rows), np.abs(rows), 0.0) / limits
+    return values.max(axis=1)
+
+
+def auto_arrow_scale(ratios: ArrayLike) -> float:
+    """Arrow magnification from the per-pose largest ``|thrust| / limit`` ratios.
+
+    1 (a full-thrust arrow is one hull half-length) unless the typical (median) pose uses
+    less than a quarter of the limits: the arrows are then magnified so that the typical
+    largest arrow is about half a hull half-length, but no arrow longer than three hull
+    half-lengths (a transient at full thrust), rounded down to 1, 2 or 5 times a power of
+    ten and never below 1.
+    """
+    values = np.asarray(ratios, dtype=float).ravel()
+    values = values[np.isfinite(values) & (values > 0)]
+    if values.size == 0:
         return 1.0
-    wanted = 0.5 / ratio
-    decade = 10.0 ** math.floor(math.log10(wanted))
-    return max(step * decade for step in (1.0, 2.0, 5.0) if step * decade <= wanted)
+    typical, largest = float(np.median(values)), float(values.max())
+    if typical >= _SMALL_THRUST:
+        return 1.0
+    wanted = min(0.5 / typical, _LONGEST_ARROW / largest)
+    return 1.0 if wanted <= 1.0 else _round_down(wanted)
 
 
 def _extent(results: Sequence[SimulationResult], paths: list[Any], samples: int) -> float:
@@ -236,9 +264,9 @@ def plot_trajectory(
         smaller than 2 % of the plot (it is then magnified, and the factor written on the plot).
     arrow_scale
         Magnification of the thrust arrows (a full-thrust arrow is ``arrow_scale`` hull
-        half-lengths); default: 1, unless all drawn thrusts are below a quarter of their
-        limits (then :func:`auto_arrow_scale`, and the factor is written on the plot). The
-        same factor is used for every overlaid result, so their arrows compare.
+        half-lengths); default: :func:`auto_arrow_scale` of the drawn poses (1 unless the
+        thrusts are small compared with the limits; a factor other than 1 is written on the
+        plot). The same factor is used for every overlaid result, so their arrows compare.
     event_kinds
         Kinds of events marked on the tracks (at the position at the event's time).
     title
@@ -270,13 +298,9 @@ def plot_trajectory(
         indices = _pose_indices(column(result, "t"), poses)
         drawn.append((indices, thrust_array(result, effective), efficiency_array(result)))
     if arrow_scale is None:
-        ratios = [0.0]
-        for result, (indices, thrust, _) in zip(items, drawn, strict=True):
-            limits = np.array([max(abs(t.f_min), abs(t.f_max)) for t in result.vehicle.thrusters])
-            if indices and limits.size:
-                values = np.abs(thrust[indices]) / limits
-                ratios.append(float(np.max(values, initial=0.0, where=np.isfinite(values))))
-        arrow_scale = auto_arrow_scale(max(ratios))
+        ratios = [pose_thrust_ratios(thrust[indices], result.vehicle)
+                  for result, (indices, thrust, _) in zip(items, drawn, strict=True) if indices]
+        arrow_scale = auto_arrow_scale(np.concatenate(ratios) if ratios else [])
     for index, result in enumerate(items):
         color = result_color(index)
         t = column(result, "t")
