@@ -69,6 +69,16 @@ def test_bad_arguments(result, tmp_path):
     assert os.listdir(tmp_path) == []
 
 
+def test_overlay_of_different_vehicles_refused_before_writing(results, synth, tmp_path):
+    from varact.plant import twin_propeller
+
+    other = synth.make("wls")
+    other.vehicle = twin_propeller()
+    with pytest.raises(ValidationError, match="each"):
+        save_figures([results[0], other], tmp_path / "out", forces="overlay")
+    assert not (tmp_path / "out").exists()
+
+
 def test_failing_savefig_leaves_no_partial_and_no_temporary_file(result, tmp_path):
     fig = plot_tracking(result)
     fig.add_artist(Boom())

@@ -95,6 +95,11 @@ def save_figures(
     if not isinstance(prefix, str) or "/" in prefix or os.sep in prefix:
         raise ValidationError("prefix", "a file-name prefix without a directory separator",
                               prefix)
+    if len(items) > 1 and forces in ("overlay", "both"):
+        counts = {result.vehicle.n_thrusters for result in items}
+        if len(counts) > 1:
+            raise ValidationError("forces", "'each' for results with different thrusters "
+                                  "(an overlay needs the same thrusters)", forces)
     directory = Path(out_dir)
     directory.mkdir(parents=True, exist_ok=True)
     slugs = _slugs(items)
