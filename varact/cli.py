@@ -14,7 +14,12 @@ from collections.abc import Sequence
 __all__ = ["build_parser", "main"]
 
 #: sub-command name -> module providing ``add_parser`` and ``run``.
-COMMANDS: dict[str, str] = {}
+COMMANDS: dict[str, str] = {
+    "run": "varact.commands.run",
+    "compare": "varact.commands.compare",
+    "list": "varact.commands.listing",
+    "demo": "varact.commands.demo",
+}
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -12,7 +12,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from numpy.typing import ArrayLike
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float
 from varact.errors import LawUnavailableError, ValidationError
@@ -52,6 +53,11 @@ class PathFollower:
         and :class:`LawCPrime` (``k_u``, ``k1``, ``k0``, ...).
     k_s, end
         Virtual-target gain [1/s] and end behaviour when ``path`` is a path.
+    law
+        ``"auto"`` (default: the selector decides at every step), or ``"C"`` / ``"C'"`` to
+        force one law whatever the actuation (``"C"`` then keeps its orientation task).
+    forward_axis
+        Forward axis [rad] of a forced law C' (default 0).
 
     Attributes
     ----------
@@ -73,6 +79,8 @@ class PathFollower:
         law_c_prime_options: Mapping[str, Any] | None = None,
         k_s: float = 1.0,
         end: str = "stop",
+        law: str = "auto",
+        forward_axis: float = 0.0,
     ):
         if isinstance(path, VirtualTarget):
             self.target = path
@@ -93,6 +101,42 @@ class PathFollower:
         self.events: list[SwitchEvent] = []
         self._mode: str | None = None
         self.decision: LawDecision | None = None
+        if law not in ("auto", "C", "C'"):
+            raise ValidationError("law", "'auto', 'C' or \"C'\"", law)
+        self.law = law
+        self.forward_axis = as_finite_float("forward_axis", forward_axis)
+        if law == "C'":  # fail now, with the explanation, rather than at the first step
+            prime = self._law_c_prime(self.forward_axis)
+            if not isinstance(prime, LawCPrime):
+                raise LawUnavailableError(prime)
+        self._last_A: NDArray[np.float64] | None = None
+        self._last_reason = ""
+
+    @property
+    def mode(self) -> str | None:
+        """Current mode: ``"C+orientation"``, ``"C"``, ``"C'"`` or ``"none"`` (None before)."""
+        return self._mode
+
+    @property
+    def last_reason(self) -> str:
+        """Why the current mode was entered."""
+        return self._last_reason
+
+    @classmethod
+    def with_law(cls, law: LawC | LawCPrime, dynamics: object | None = None) -> PathFollower:
+        """A follower that always runs the given law object (its target, gains, orientation)."""
+        if isinstance(law, LawC):
+            follower = cls(law.target, dynamics, speed=law.speed, approach=law.approach,
+                           law="C")
+            follower.law_c = law
+            return follower
+        if isinstance(law, LawCPrime):
+            follower = cls(law.target, law.dynamics, speed=law.speed, approach=law.approach)
+            follower._prime = law
+            follower.law = "C'"
+            follower.forward_axis = law.forward_axis
+            return follower
+        raise ValidationError("law", "a LawC or LawCPrime", law)
 
     def reset(self, state: ArrayLike, s: float | None = None) -> float:
         """Start a mission: the target at ``s`` or at the point closest to the vehicle."""
@@ -100,6 +144,8 @@ class PathFollower:
         self.selector.reset()
         self.events.clear()
         self._mode = None
+        self._last_A = None
+        self.decision = None
         return self.s
 
     def _law_c_prime(self, forward_axis: float) -> LawCPrime | str:
@@ -117,14 +163,32 @@ class PathFollower:
         if mode != self._mode:
             self.events.append(SwitchEvent(t, self._mode, mode, reason))
             self._mode = mode
+            self._last_reason = reason
+
+    def _decide(self, t: float, A: ArrayLike, lower: ArrayLike | None,
+                upper: ArrayLike | None) -> LawDecision:
+        """The selector's decision, or the forced law; reused while A does not change."""
+        matrix = np.asarray(A, dtype=float)
+        if self.decision is not None and self._last_A is not None \
+                and matrix.shape == self._last_A.shape and np.array_equal(matrix, self._last_A):
+            return self.decision
+        if self.law == "auto":
+            decision = self.selector.select(t, matrix, lower, upper)
+        elif self.law == "C":
+            orientation = self.law_c.orientation is not None
+            decision = LawDecision("C", orientation, None, {}, "law C forced")
+        else:
+            decision = LawDecision("C'", False, self.forward_axis, {}, "law C' forced")
+        self._last_A = matrix.copy()
+        self.decision = decision
+        return decision
 
     def tasks(self, t: float, state: ArrayLike, A: ArrayLike, lower: ArrayLike | None = None,
               upper: ArrayLike | None = None) -> TaskStack:
         """Select the law for actuation ``A`` (3 x n) and evaluate it at ``state``."""
         if self.s is None:
             self.reset(state)
-        decision = self.selector.select(t, A, lower, upper)
-        self.decision = decision
+        decision = self._decide(t, A, lower, upper)
         if decision.law == "C":
             self._record(t, decision.mode, decision.reason)
             return self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
@@ -147,11 +211,15 @@ class PathFollower:
         return TaskStack((), "none", errors, False, {"reason": reason})
 
     def advance(self, state: ArrayLike, dt: float) -> bool:
-        """Move the target one control step ``dt`` [s]; return whether the end is reached."""
+        """Move the target one control step ``dt`` [s] (explicit Euler at ``state``).
+
+        Returns whether the target is at the end of an open path (what happens then is the
+        target's ``end`` behaviour: the next task stack says ``finished`` for ``"stop"``).
+        """
         if self.s is None:
             self.reset(state)
         self.s, reached = self.target.advance(state, self.s, dt)
-        return reached and self.target.end == "stop"
+        return reached
 
     def __repr__(self) -> str:
         return f"PathFollower({self.target!r}, s={self.s}, mode={self._mode})"

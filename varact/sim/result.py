@@ -1,0 +1,120 @@
+"""What a closed-loop run returns: time series, events, metrics, and what was simulated."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from varact.sim.columns import command_column, efficiency_column, thrust_column
+
+__all__ = ["EVENT_KINDS", "SimEvent", "SimulationResult"]
+
+#: kinds of :class:`SimEvent`
+EVENT_KINDS = (
+    "fault",          # an efficiency schedule changed (step, ramp start/end, custom)
+    "law-switch",     # the law selector switched between C and C'
+    "cannot-follow",  # the actuation left cannot follow the path (rank <= 1)
+    "fallback",       # the allocator fell back after a solver failure
+    "path-end",       # the virtual target reached the end of an open path
+    "diverged",       # non-finite state or |y1| beyond the divergence bound
+)
+
+
+@dataclass(frozen=True)
+class SimEvent:
+    """Something that happened during a run.
+
+    Attributes
+    ----------
+    time
+        When [s].
+    kind
+        One of :data:`EVENT_KINDS`.
+    description
+        Human-readable text.
+    data
+        Extra details (thruster index, from/to law, status ...).
+    """
+
+    time: float
+    kind: str
+    description: str
+    data: dict[str, Any] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return a JSON-ready dict."""
+        return {"time": self.time, "kind": self.kind, "description": self.description,
+                **{k: v for k, v in self.data.items() if isinstance(v, (int, float, str, bool))}}
+
+
+@dataclass
+class SimulationResult:
+    """The outcome of :func:`varact.sim.simulate`.
+
+    Attributes
+    ----------
+    timeseries
+        One row per control step (columns: :mod:`varact.sim.columns`).
+    events
+        Faults, law switches, fallbacks, end of path, divergence, in time order.
+    metrics
+        :func:`varact.sim.metrics.compute_metrics` of the run.
+    vehicle
+        The simulated :class:`~varact.plant.Vehicle`.
+    path
+        The followed path (a :class:`varact.guidance.paths.Path`).
+    allocator
+        Name of the allocator.
+    dt
+        Control period [s].
+    task_priorities
+        Task name -> priority level, for the tasks that appeared in the run.
+    label
+        Free label (scenario name).
+    """
+
+    timeseries: pd.DataFrame
+    events: list[SimEvent]
+    metrics: dict[str, Any]
+    vehicle: Any
+    path: Any
+    allocator: str
+    dt: float
+    task_priorities: dict[str, int] = field(default_factory=dict)
+    label: str = ""
+
+    @property
+    def n_thrusters(self) -> int:
+        """Number of thrusters."""
+        return int(self.vehicle.n_thrusters)
+
+    @property
+    def time(self) -> NDArray[np.float64]:
+        """Control-step times [s]."""
+        return self.timeseries["t"].to_numpy()
+
+    def commands(self) -> NDArray[np.float64]:
+        """Commanded forces, shape (steps, n) [N]."""
+        return self.timeseries[[command_column(i) for i in range(self.n_thrusters)]].to_numpy()
+
+    def thrusts(self) -> NDArray[np.float64]:
+        """Produced thrust, shape (steps, n) [N]."""
+        return self.timeseries[[thrust_column(i) for i in range(self.n_thrusters)]].to_numpy()
+
+    def efficiencies(self) -> NDArray[np.float64]:
+        """True efficiencies, shape (steps, n)."""
+        return self.timeseries[[efficiency_column(i)
+                                for i in range(self.n_thrusters)]].to_numpy()
+
+    def events_of(self, kind: str) -> list[SimEvent]:
+        """The events of one kind."""
+        return [event for event in self.events if event.kind == kind]
+
+    @property
+    def fault_times(self) -> list[float]:
+        """Times of the fault events [s]."""
+        return [event.time for event in self.events_of("fault")]
