@@ -15,6 +15,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact.errors import Described, ValidationError
 
+_FLOAT = np.dtype(np.float64)
+
 __all__ = [
     "as_finite_array",
     "as_finite_float",
@@ -58,6 +60,15 @@ def as_finite_array(
     allow_inf
         Accept +-inf (never NaN), e.g. for unbounded limits.
     """
+    if type(value) is np.ndarray and value.dtype == _FLOAT and shape is not None \
+            and value.ndim == len(shape) \
+            and all(want is None or got == want
+                    for got, want in zip(value.shape, shape, strict=False)):
+        # fast path for the control loop: a float array of the right shape whose sum is
+        # finite has no NaN or inf (an overflowing sum falls through to the full check)
+        total = float(value.sum())
+        if total - total == 0.0:
+            return value
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

@@ -190,7 +190,8 @@ class PathFollower:
             self.reset(state)
         decision = self._decide(t, A, lower, upper)
         if decision.law == "C":
-            self._record(t, decision.mode, decision.reason)
+            with_orientation = decision.orientation and self.law_c.orientation is not None
+            self._record(t, "C+orientation" if with_orientation else "C", decision.reason)
             return self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
         if decision.law == "C'":
             law = self._law_c_prime(decision.forward_axis)

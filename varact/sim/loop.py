@@ -218,7 +218,8 @@ def simulate(
         stack = follower.tasks(t, state, A, lower, upper)
         mode = follower.mode
         if mode != last_law:
-            kind = "cannot-follow" if mode == "none" else "law-switch"
+            kind = "cannot-follow" if mode == "none" else (
+                "law-switch" if last_law is not None else "law-initial")
             events.append(SimEvent(t, kind, follower.last_reason or f"law {mode}",
                                    {"from": last_law or "", "to": mode}))
             last_law = mode
@@ -238,7 +239,6 @@ def simulate(
             command = np.clip(np.zeros(n), previous_command - step, previous_command + step)
             status, failed = "no-task", False
         alloc_time = _time.perf_counter() - started
-        command = result.forces
         actuated = vehicle.actuator.apply(command, previous_thrust, dt, d_true)
         errors = stack.errors
         # record the step

@@ -16,6 +16,7 @@ __all__ = ["EVENT_KINDS", "SimEvent", "SimulationResult"]
 #: kinds of :class:`SimEvent`
 EVENT_KINDS = (
     "fault",          # an efficiency schedule changed (step, ramp start/end, custom)
+    "law-initial",    # the law chosen at the start
     "law-switch",     # the law selector switched between C and C'
     "cannot-follow",  # the actuation left cannot follow the path (rank <= 1)
     "fallback",       # the allocator fell back after a solver failure
