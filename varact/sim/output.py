@@ -14,7 +14,41 @@ from typing import IO, Any
 import numpy as np
 import pandas as pd
 
-__all__ = ["atomic_open", "json_ready", "write_csv", "write_json", "write_text"]
+__all__ = ["atomic_open", "atomic_write", "json_ready", "write_csv", "write_json", "write_text"]
+
+
+#: permissions of a written file (mkstemp creates 0600 files)
+_MODE = 0o644
+
+
+def _temporary_beside(target: Path) -> str:
+    """Create a hidden temporary file in ``target``'s folder, keeping its extension."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    descriptor, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.",
+                                             suffix=f".tmp{target.suffix}")
+    os.close(descriptor)
+    return temporary
+
+
+def atomic_write(path: str | os.PathLike, writer: Callable[[str], None]) -> Path:
+    """Write ``path`` atomically: ``writer(temporary_path)``, then rename over ``path``.
+
+    The temporary file lives in the target's folder (so the rename is atomic on one file
+    system), is hidden and keeps the target's extension (writers that pick the format from it
+    still work). If ``writer`` raises or is interrupted, the temporary file is removed, ``path``
+    is left as it was, and the exception propagates.
+    """
+    target = Path(path)
+    temporary = _temporary_beside(target)
+    try:
+        writer(temporary)
+        os.chmod(temporary, _MODE)
+        os.replace(temporary, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise
+    return target
 
 
 @contextlib.contextmanager
@@ -25,37 +59,18 @@ def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs: Any) -> Iter
     ``path`` is left as it was.
     """
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
-                                         dir=target.parent)
-    os.close(handle)
+    temporary = _temporary_beside(target)
     try:
         with open(temporary, mode, **kwargs) as stream:
             yield stream
             stream.flush()
             os.fsync(stream.fileno())
+        os.chmod(temporary, _MODE)
         os.replace(temporary, target)
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
+        with contextlib.suppress(OSError):
             os.unlink(temporary)
         raise
-
-
-def atomic_write(path: str | os.PathLike, writer: Callable[[str], None]) -> Path:
-    """Call ``writer(temporary_path)`` and move the result to ``path`` atomically."""
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix,
-                                         dir=target.parent)
-    os.close(handle)
-    try:
-        writer(temporary)
-        os.replace(temporary, target)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(temporary)
-        raise
-    return target
 
 
 def json_ready(value: Any) -> Any:

@@ -12,8 +12,8 @@ from matplotlib.animation import FuncAnimation
 from matplotlib.axes import Axes
 
 from varact.errors import ValidationError, VaractError
+from varact.sim.output import atomic_write
 from varact.sim.result import SimulationResult
-from varact.viz._atomic import atomic_write
 from varact.viz._common import (
     as_results,
     column,

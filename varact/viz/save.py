@@ -12,8 +12,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from varact.errors import ValidationError
+from varact.sim.output import atomic_write
 from varact.sim.result import SimulationResult
-from varact.viz._atomic import atomic_write
 from varact.viz._common import as_results, result_labels
 from varact.viz.efficiency import plot_efficiencies
 from varact.viz.forces import plot_forces
