@@ -1,9 +1,10 @@
 """``varact demo``: the main job, with no arguments.
 
-crab3 follows a circle of radius 10 m holding a fixed heading; thruster T1 is lost at
-t = 20 s. The source report's pseudo-inverse (``pinv-zeta``, no limits) is compared with the
-weighted QP, the strict-priority QP and weighted least squares on the same run; the table is
-printed and the figures written to ``./varact-demo/``.
+crab3 (thrust limits +-0.5 N, rate limit 20 N/s) follows a circle of radius 10 m holding a
+fixed heading; thruster T1 is lost at t = 20 s. The source report's pseudo-inverse
+(``pinv-zeta``, no limits) is compared with the weighted QP, the strict-priority QP and
+weighted least squares on the same run; the table is printed and the figures written to
+``./varact-demo/``.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def demo_results(duration: float = 60.0):
     from varact.plant import StepEfficiency, crab3
     from varact.sim import simulate
 
-    vehicle = crab3().with_efficiency({0: StepEfficiency(time=20.0, value=0.0)})
+    vehicle = crab3(f_max=0.5).with_efficiency({0: StepEfficiency(time=20.0, value=0.0)})
     results = []
     for name in DEMO_ALLOCATORS:
         follower = PathFollower(Circle((0.0, 0.0), 10.0), vehicle.dynamics, speed=1.0,
@@ -48,8 +49,9 @@ def run(args: argparse.Namespace) -> int:
     from varact.sim import metrics_table
 
     results = demo_results(args.duration)
-    print("varact demo: crab3 on a circle of radius 10 m, heading held at 45 deg; thruster T1 "
-          "is lost at t = 20 s.\n")
+    print("varact demo: crab3 (limits +-0.5 N) on a circle of radius 10 m, heading held at "
+          "45 deg; thruster T1 is lost at t = 20 s. pinv-zeta is the source report's "
+          "reference (no limits: its commands beyond +-0.5 N are counted as violations).\n")
     print(metrics_table({result.allocator: result.metrics for result in results}))
     for event in results[0].events:
         print(f"  t = {event.time:6.2f} s  {event.kind:12s} {event.description}")
