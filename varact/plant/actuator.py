@@ -66,6 +66,7 @@ class ActuatorModel:
         self.rate_limits = np.array(
             [np.inf if t.rate_limit is None else t.rate_limit for t in self.thrusters]
         )
+        self._has_rate_limits = bool(np.isfinite(self.rate_limits).any())
 
     def apply(
         self,
@@ -93,27 +94,45 @@ class ActuatorModel:
         ActuatorOutput
         """
         command = as_finite_array("command", command, (self.n,))
-        thrust = np.clip(command, self.lower, self.upper)
-        saturated = (command < self.lower) | (command > self.upper)
-        in_dead_zone = (np.abs(thrust) < self.dead_zones) & (thrust != 0.0)
-        thrust = np.where(in_dead_zone, 0.0, thrust)
-        rate_limited = np.zeros(self.n, dtype=bool)
-        if previous is not None and np.isfinite(self.rate_limits).any():
+        if previous is not None:
             previous = as_finite_array("previous", previous, (self.n,))
-            if dt is None:
+            if dt is None and np.isfinite(self.rate_limits).any():
                 raise TypeError("ActuatorModel.apply: dt is required with previous when a "
                                 "thruster has a rate limit")
+        if dt is not None:
             dt = check_positive("dt", dt)
+        d = np.ones(self.n) if efficiency is None else check_efficiency(efficiency, self.n)
+        return self.apply_checked(command, previous, dt, d)
+
+    def apply_checked(
+        self,
+        command: NDArray[np.float64],
+        previous: NDArray[np.float64] | None,
+        dt: float | None,
+        efficiency: NDArray[np.float64],
+    ) -> ActuatorOutput:
+        """:meth:`apply` for arguments already checked (finite, right shapes, ``d`` in [0, 1]).
+
+        The closed loop calls this every control step with values it has validated.
+        """
+        thrust = np.minimum(np.maximum(command, self.lower), self.upper)
+        saturated = (command < self.lower) | (command > self.upper)
+        in_dead_zone = (np.abs(thrust) < self.dead_zones) & (thrust != 0.0)
+        if in_dead_zone.any():
+            thrust = np.where(in_dead_zone, 0.0, thrust)
+        rate_limited = np.zeros(self.n, dtype=bool)
+        if previous is not None and dt is not None and self._has_rate_limits:
             max_step = self.rate_limits * dt
             step = thrust - previous
             rate_limited = np.abs(step) > max_step
-            thrust = np.where(rate_limited, previous + np.clip(step, -max_step, max_step),
-                              thrust)
-        d = np.ones(self.n) if efficiency is None else check_efficiency(efficiency, self.n)
+            if rate_limited.any():
+                thrust = np.where(rate_limited,
+                                  previous + np.minimum(np.maximum(step, -max_step), max_step),
+                                  thrust)
         return ActuatorOutput(
             command=command,
             thrust=thrust,
-            effective=d * thrust,
+            effective=efficiency * thrust,
             saturated=saturated,
             in_dead_zone=in_dead_zone,
             rate_limited=rate_limited,

@@ -11,6 +11,7 @@ target's arc length ``s`` is a controller state, advanced once per step.
 
 from __future__ import annotations
 
+import math
 import sys
 import time as _time
 from collections.abc import Callable, Mapping, Sequence
@@ -25,7 +26,7 @@ from varact._validation import as_finite_array, check_positive
 from varact.allocation import Allocator, Status, problem_from_tasks
 from varact.errors import ValidationError
 from varact.guidance import LawC, LawCPrime, PathFollower, wrap_angle
-from varact.plant import Vehicle, VehicleEfficiency
+from varact.plant import Vehicle, VehicleEfficiency, check_efficiency
 from varact.plant.integrators import integrate
 from varact.sim import columns as col
 from varact.sim.metrics import ActuatorLimits, MetricOptions, compute_metrics
@@ -65,7 +66,10 @@ def _estimate_function(estimate: EfficiencyLike, vehicle: Vehicle):
     if isinstance(estimate, VehicleEfficiency):
         schedule = estimate
     elif callable(estimate) and not isinstance(estimate, (Mapping, Sequence)):
-        return lambda t, state: np.asarray(estimate(t, state), dtype=float)
+        def checked(t: float, state: NDArray[np.float64]) -> NDArray[np.float64]:
+            return check_efficiency(estimate(t, state), vehicle.n_thrusters,
+                                    "estimated_efficiency")
+        return checked
     else:
         schedule = VehicleEfficiency(vehicle.n_thrusters, estimate)
     if schedule.n != vehicle.n_thrusters:
@@ -204,6 +208,7 @@ def simulate(
     geometry = vehicle.geometry
     previous_command = np.zeros(n)
     previous_thrust = np.zeros(n)
+    tol = 1e-9 * np.maximum(np.abs(lower), np.abs(upper))
     rate_limits = vehicle.rate_limits if np.isfinite(vehicle.rate_limits).any() else None
     last_law = None
     in_fallback = False
@@ -213,7 +218,7 @@ def simulate(
     for k in range(steps):
         t = k * dt
         d_true = vehicle.efficiency(t, state)
-        d_est = d_true if estimate is None else np.asarray(estimate(t, state), dtype=float)
+        d_est = d_true if estimate is None else estimate(t, state)
         A = geometry * d_est
         stack = follower.tasks(t, state, A, lower, upper)
         mode = follower.mode
@@ -239,7 +244,7 @@ def simulate(
             command = np.clip(np.zeros(n), previous_command - step, previous_command + step)
             status, failed = "no-task", False
         alloc_time = _time.perf_counter() - started
-        actuated = vehicle.actuator.apply(command, previous_thrust, dt, d_true)
+        actuated = vehicle.actuator.apply_checked(command, previous_thrust, dt, d_true)
         errors = stack.errors
         # record the step
         for name, value in zip(col.STATE_COLUMNS, state, strict=True):
@@ -255,7 +260,6 @@ def simulate(
         per_thruster["thrust"][k] = actuated.thrust
         per_thruster["efficiency"][k] = d_true
         per_thruster["estimate"][k] = d_est
-        tol = 1e-9 * np.maximum(np.abs(lower), np.abs(upper))
         saturated[k] = (command >= upper - tol) | (command <= lower + tol)
         fallback[k] = failed
         laws.append(mode)
@@ -271,7 +275,8 @@ def simulate(
             allocated = alloc_task.G @ command
             values["target"][k] = task.target
             values["achieved"][k] = allocated + (task.target - alloc_task.target)
-            values["residual"][k] = float(np.linalg.norm(allocated - alloc_task.target))
+            residual = allocated - alloc_task.target
+            values["residual"][k] = math.sqrt(float(residual @ residual))
             priorities[task.name] = int(task.priority)
         if failed and not in_fallback:
             events.append(SimEvent(t, "fallback", f"allocator fell back ({result.fallback}): "
