@@ -15,6 +15,7 @@ import math
 import sys
 import time as _time
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -192,28 +193,18 @@ def simulate(
                  {"thruster": e.thruster, "type": e.kind, "value": e.value})
         for e in vehicle.efficiency.events() if 0.0 <= e.time <= duration
     ]
-    record = {name: np.full(steps, np.nan) for name in
-              (*col.STATE_COLUMNS, *col.PATH_COLUMNS, "orientation_error", "alloc_time")}
-    per_thruster = {kind: np.full((steps, n), np.nan) for kind in
-                    ("command", "thrust", "efficiency", "estimate")}
-    saturated = np.zeros((steps, n), dtype=bool)
-    fallback = np.zeros(steps, dtype=bool)
-    laws: list[str] = []
-    statuses: list[str] = []
-    task_values: dict[str, dict[str, NDArray]] = {}
-    priorities: dict[str, int] = {}
+    recorder = _Recorder(steps, vehicle)
     lower, upper = vehicle.lower, vehicle.upper
     bias = vehicle.dynamics.bias
     M_inv = vehicle.dynamics.M_inv
     geometry = vehicle.geometry
     previous_command = np.zeros(n)
     previous_thrust = np.zeros(n)
-    tol = 1e-9 * np.maximum(np.abs(lower), np.abs(upper))
     rate_limits = vehicle.rate_limits if np.isfinite(vehicle.rate_limits).any() else None
-    last_law = None
+    last_mode = None
     in_fallback = False
+    end_reported = False
     bar = _progress(steps, progress)
-    recorded = 0
     stop_reason = ""
     for k in range(steps):
         t = k * dt
@@ -222,12 +213,12 @@ def simulate(
         A = geometry * d_est
         stack = follower.tasks(t, state, A, lower, upper)
         mode = follower.mode
-        if mode != last_law:
+        if mode != last_mode:
             kind = "cannot-follow" if mode == "none" else (
-                "law-switch" if last_law is not None else "law-initial")
+                "law-switch" if last_mode is not None else "law-initial")
             events.append(SimEvent(t, kind, follower.last_reason or f"law {mode}",
-                                   {"from": last_law or "", "to": mode}))
-            last_law = mode
+                                   {"from": last_mode or "", "to": mode}))
+            last_mode = mode
         started = _time.perf_counter()
         if len(stack):
             problem = problem_from_tasks(
@@ -236,53 +227,22 @@ def simulate(
                 rate_limits=rate_limits, dt=dt if rate_limits is not None else None,
                 efficiency=d_est, effort=effort, effort_linear=effort_linear)
             result = allocator_object.allocate(problem)
-            command, status, failed = result.forces, result.status, \
-                result.status == Status.FALLBACK
+            command, status = result.forces, result.status
+            failed = status == Status.FALLBACK
+            if failed and not in_fallback:
+                events.append(SimEvent(t, "fallback", f"allocator fell back "
+                                       f"({result.fallback}): " + "; ".join(result.notes),
+                                       {"status": status}))
         else:  # nothing can be followed: ramp the thrusters down within their rate limits
             problem = None
             step = vehicle.rate_limits * dt
             command = np.clip(np.zeros(n), previous_command - step, previous_command + step)
             status, failed = "no-task", False
         alloc_time = _time.perf_counter() - started
+        in_fallback = failed
         actuated = vehicle.actuator.apply_checked(command, previous_thrust, dt, d_true)
-        errors = stack.errors
-        # record the step
-        for name, value in zip(col.STATE_COLUMNS, state, strict=True):
-            record[name][k] = value
-        for name in ("nu", "beta", "s", "s1", "y1", "psi"):
-            record[name][k] = getattr(errors, name)
-        record["delta"][k] = stack.info.get("delta", np.nan)
-        theta_d = stack.info.get("theta_d")
-        if theta_d is not None:
-            record["orientation_error"][k] = wrap_angle(theta_d - state[2])
-        record["alloc_time"][k] = alloc_time
-        per_thruster["command"][k] = command
-        per_thruster["thrust"][k] = actuated.thrust
-        per_thruster["efficiency"][k] = d_true
-        per_thruster["estimate"][k] = d_est
-        saturated[k] = (command >= upper - tol) | (command <= lower + tol)
-        fallback[k] = failed
-        laws.append(mode)
-        statuses.append(status)
-        for task, alloc_task in zip(stack.tasks, problem.tasks if problem else (), strict=True):
-            values = task_values.get(task.name)
-            if values is None:
-                rows = task.target.size
-                values = task_values[task.name] = {
-                    "target": np.full((steps, rows), np.nan),
-                    "achieved": np.full((steps, rows), np.nan),
-                    "residual": np.full(steps, np.nan)}
-            allocated = alloc_task.G @ command
-            values["target"][k] = task.target
-            values["achieved"][k] = allocated + (task.target - alloc_task.target)
-            residual = allocated - alloc_task.target
-            values["residual"][k] = math.sqrt(float(residual @ residual))
-            priorities[task.name] = int(task.priority)
-        if failed and not in_fallback:
-            events.append(SimEvent(t, "fallback", f"allocator fell back ({result.fallback}): "
-                                   + "; ".join(result.notes), {"status": status}))
-        in_fallback = bool(fallback[k])
-        recorded = k + 1
+        recorder.record(k, state, stack, problem, command, actuated.thrust, d_true, d_est,
+                        mode, status, failed, alloc_time)
         if stack.finished:
             events.append(SimEvent(t, "path-end", "the target reached the end of the path; "
                                    "the run stops", {}))
@@ -295,61 +255,119 @@ def simulate(
                           state, dt, method=method, substeps=substeps)
         previous_command = command
         previous_thrust = thrust
-        if follower.advance(state_before, dt) and target.end == "hold" and not any(
-                e.kind == "path-end" for e in events):
+        if follower.advance(state_before, dt) and target.end == "hold" and not end_reported:
             events.append(SimEvent(t + dt, "path-end", "the target reached the end of the "
                                    "path and holds there", {}))
+            end_reported = True
         if bar is not None:
             bar.update(1)
-        y1_now = errors.y1
-        if not np.isfinite(state).all() or abs(y1_now) > options.divergence_bound:
-            events.append(SimEvent(t + dt, "diverged",
-                                   "non-finite state" if not np.isfinite(state).all()
-                                   else f"|y1| = {abs(y1_now):.3g} m > "
-                                        f"{options.divergence_bound:g} m", {}))
+        finite = bool(np.isfinite(state).all())
+        if not finite or abs(stack.errors.y1) > options.divergence_bound:
+            events.append(SimEvent(t + dt, "diverged", "non-finite state" if not finite else
+                                   f"|y1| = {abs(stack.errors.y1):.3g} m > "
+                                   f"{options.divergence_bound:g} m", {}))
             stop_reason = "diverged"
             break
     if bar is not None:
         bar.close()
-    frame = _frame(record, per_thruster, saturated, fallback, laws, statuses, task_values,
-                   recorded, dt, n)
+    frame = recorder.frame(dt)
     events.sort(key=lambda event: event.time)
     limits = ActuatorLimits(vehicle.lower, vehicle.upper, vehicle.dead_zones,
                             vehicle.rate_limits)
-    metric_opts = MetricOptions(
-        settle_threshold=options.settle_threshold, divergence_bound=options.divergence_bound,
-        fault_window=options.fault_window, tolerance=options.tolerance,
-        path_priority=options.path_priority, task_priorities=priorities)
     metrics = compute_metrics(frame, limits, dt,
-                              [e.time for e in events if e.kind == "fault"], metric_opts)
+                              [e.time for e in events if e.kind == "fault"],
+                              replace(options, task_priorities=recorder.priorities))
     if stop_reason == "diverged":
         metrics["diverged"] = True
     metrics["stopped"] = stop_reason or None
-    metrics["law_switches"] = sum(1 for a, b in zip(laws, laws[1:], strict=False) if a != b)
+    modes = recorder.modes
+    metrics["law_switches"] = sum(1 for a, b in zip(modes, modes[1:], strict=False) if a != b)
+    priorities = recorder.priorities
     return SimulationResult(frame, events, metrics, vehicle, target.path,
                             getattr(allocator_object, "name", str(allocator)), dt, priorities,
                             label)
 
 
-def _frame(record, per_thruster, saturated, fallback, laws, statuses, task_values, count, dt,
-           n) -> pd.DataFrame:
-    data: dict[str, Any] = {"t": np.arange(count) * dt}
-    for name, values in record.items():
-        if name != "alloc_time":
-            data[name] = values[:count]
-    data["law"] = laws[:count]
-    for i in range(n):
-        data[col.command_column(i)] = per_thruster["command"][:count, i]
-        data[col.thrust_column(i)] = per_thruster["thrust"][:count, i]
-        data[col.efficiency_column(i)] = per_thruster["efficiency"][:count, i]
-        data[col.estimate_column(i)] = per_thruster["estimate"][:count, i]
-        data[col.saturated_column(i)] = saturated[:count, i]
-    for name, values in task_values.items():
-        for row in range(values["target"].shape[1]):
-            data[col.target_column(name, row)] = values["target"][:count, row]
-            data[col.achieved_column(name, row)] = values["achieved"][:count, row]
-        data[col.residual_column(name)] = values["residual"][:count]
-    data["alloc_status"] = statuses[:count]
-    data["alloc_time"] = record["alloc_time"][:count]
-    data["alloc_fallback"] = fallback[:count]
-    return pd.DataFrame(data)
+class _Recorder:
+    """The time series of a run, filled one control step at a time (preallocated arrays)."""
+
+    def __init__(self, steps: int, vehicle: Vehicle):
+        self.steps = steps
+        self.n = vehicle.n_thrusters
+        self.scalars = {name: np.full(steps, np.nan) for name in
+                        (*col.STATE_COLUMNS, *col.PATH_COLUMNS, "orientation_error",
+                         "alloc_time")}
+        self.per_thruster = {kind: np.full((steps, self.n), np.nan) for kind in
+                             ("command", "thrust", "efficiency", "estimate")}
+        self.saturated = np.zeros((steps, self.n), dtype=bool)
+        self.fallback = np.zeros(steps, dtype=bool)
+        self.modes: list[str] = []
+        self.statuses: list[str] = []
+        self.tasks: dict[str, dict[str, NDArray[np.float64]]] = {}
+        self.priorities: dict[str, int] = {}
+        self.count = 0
+        self._lower, self._upper = vehicle.lower, vehicle.upper
+        self._tolerance = 1e-9 * np.maximum(np.abs(vehicle.lower), np.abs(vehicle.upper))
+
+    def record(self, k: int, state, stack, problem, command, thrust, d_true, d_est, mode: str,
+               status: str, failed: bool, alloc_time: float) -> None:
+        """Store control step ``k``."""
+        scalars = self.scalars
+        for name, value in zip(col.STATE_COLUMNS, state, strict=True):
+            scalars[name][k] = value
+        errors = stack.errors
+        for name in ("nu", "beta", "s", "s1", "y1", "psi"):
+            scalars[name][k] = getattr(errors, name)
+        scalars["delta"][k] = stack.info.get("delta", np.nan)
+        theta_d = stack.info.get("theta_d")
+        if theta_d is not None:
+            scalars["orientation_error"][k] = wrap_angle(theta_d - state[2])
+        scalars["alloc_time"][k] = alloc_time
+        self.per_thruster["command"][k] = command
+        self.per_thruster["thrust"][k] = thrust
+        self.per_thruster["efficiency"][k] = d_true
+        self.per_thruster["estimate"][k] = d_est
+        self.saturated[k] = ((command >= self._upper - self._tolerance)
+                             | (command <= self._lower + self._tolerance))
+        self.fallback[k] = failed
+        self.modes.append(mode)
+        self.statuses.append(status)
+        for task, alloc_task in zip(stack.tasks, problem.tasks if problem else (), strict=True):
+            values = self.tasks.get(task.name)
+            if values is None:
+                rows = task.target.size
+                values = self.tasks[task.name] = {
+                    "target": np.full((self.steps, rows), np.nan),
+                    "achieved": np.full((self.steps, rows), np.nan),
+                    "residual": np.full(self.steps, np.nan)}
+                self.priorities[task.name] = int(task.priority)
+            allocated = alloc_task.G @ command
+            residual = allocated - alloc_task.target
+            values["target"][k] = task.target
+            values["achieved"][k] = task.target + residual  # S nu_dot of the commanded forces
+            values["residual"][k] = math.sqrt(float(residual @ residual))
+        self.count = k + 1
+
+    def frame(self, dt: float) -> pd.DataFrame:
+        """The recorded steps as a DataFrame (columns of :mod:`varact.sim.columns`)."""
+        count = self.count
+        data: dict[str, Any] = {"t": np.arange(count) * dt}
+        for name, values in self.scalars.items():
+            if name != "alloc_time":
+                data[name] = values[:count]
+        data["law"] = self.modes[:count]
+        for i in range(self.n):
+            data[col.command_column(i)] = self.per_thruster["command"][:count, i]
+            data[col.thrust_column(i)] = self.per_thruster["thrust"][:count, i]
+            data[col.efficiency_column(i)] = self.per_thruster["efficiency"][:count, i]
+            data[col.estimate_column(i)] = self.per_thruster["estimate"][:count, i]
+            data[col.saturated_column(i)] = self.saturated[:count, i]
+        for name, values in self.tasks.items():
+            for row in range(values["target"].shape[1]):
+                data[col.target_column(name, row)] = values["target"][:count, row]
+                data[col.achieved_column(name, row)] = values["achieved"][:count, row]
+            data[col.residual_column(name)] = values["residual"][:count]
+        data["alloc_status"] = self.statuses[:count]
+        data["alloc_time"] = self.scalars["alloc_time"][:count]
+        data["alloc_fallback"] = self.fallback[:count]
+        return pd.DataFrame(data)
