@@ -1,0 +1,31 @@
+"""The comparison suite's shared runs: every library scenario with every allocator, once.
+
+The campaign runs in two local processes (``varact.sim.campaign``) the first time a test asks
+for it; every test of the session then reads the same results.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import pytest  # noqa: E402
+
+from varact.sim.campaign import Campaign, run_library  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def library_campaign() -> Campaign:
+    """Every (scenario, allocator) run of the library, computed once per session."""
+    return run_library(workers=2)
+
+
+@pytest.fixture(scope="session")
+def library_run(library_campaign):
+    """``library_run(scenario, allocator)``: the completed result (the test fails if it raised)."""
+    def get(scenario: str, allocator: str):
+        run = library_campaign.get(scenario, allocator)
+        assert run.ok, f"{scenario} / {allocator} raised: {run.error}"
+        return run.result
+    return get
