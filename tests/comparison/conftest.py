@@ -29,3 +29,12 @@ def library_run(library_campaign):
         assert run.ok, f"{scenario} / {allocator} raised: {run.error}"
         return run.result
     return get
+
+
+@pytest.fixture(scope="session")
+def figure6_runs():
+    """Every Figure 6 case of the report (3 thruster arrangements x 10 paths), run once."""
+    from varact.sim.reproduction import figure6_cases, run_cases
+
+    cases = figure6_cases()
+    return cases, run_cases(cases, workers=2)
