@@ -59,6 +59,10 @@ Array = NDArray[np.float64]
 #: Infinite bounds are passed to the solvers as +-INF.
 INF = 1e20
 
+#: Two-sided rows narrower than this are passed as equalities to first-order and
+#: interior-point solvers.
+THIN_BAND = 1e-6
+
 #: Settings used for solvers reached through qpsolvers (tight, because the Hessian is
 #: gamma-sized along the range of the task matrix and 1 along its null space).
 BACKEND_SETTINGS: dict[str, dict[str, Any]] = {
@@ -80,8 +84,8 @@ BACKEND_SETTINGS: dict[str, dict[str, Any]] = {
 BACKEND_ACCURACY: dict[str, float] = {
     "daqp": 1e-6,
     "quadprog": 1e-6,
-    "proxsuite": 1e-5,
-    "proxqp": 1e-5,
+    "proxsuite": 1e-4,
+    "proxqp": 1e-4,
     "osqp": 1e-3,
     "clarabel": 1e-5,
 }
@@ -115,6 +119,7 @@ class QPBackend(Protocol):
     """The interface every backend implements."""
 
     name: str
+    min_regularisation: float
 
     def solve(
         self,
@@ -134,6 +139,46 @@ def _finite(bound: Array, sign: float) -> Array:
     return np.where(np.isfinite(bound), bound, sign * INF)
 
 
+def eliminating_pinned(solve):
+    """Wrap a backend ``solve`` so that variables with ``lo == hi`` are substituted out.
+
+    Interior-point and first-order solvers handle an empty box (``lo == hi``, the dead-zone
+    "off" piece) badly; substituting the value is exact and makes the problem smaller.
+    """
+
+    def wrapped(self, H, h, lo, hi, C, cl, cu) -> BackendSolution:
+        pinned = lo >= hi
+        if not pinned.any():
+            return solve(self, H, h, lo, hi, C, cl, cu)
+        free = ~pinned
+        value = lo[pinned]
+        if not free.any():
+            x = lo.copy()
+            if C.shape[0]:
+                y = C @ x
+                slack = 1e-9 * (1.0 + np.abs(y))
+                if ((y < cl - slack) | (y > cu + slack)).any():
+                    return BackendSolution(None, "infeasible")
+            return BackendSolution(x, "optimal", 0)
+        Hf = np.ascontiguousarray(H[np.ix_(free, free)])
+        hf = h[free] + H[np.ix_(free, pinned)] @ value
+        if C.shape[0]:
+            shift = C[:, pinned] @ value
+            Cf = np.ascontiguousarray(C[:, free])
+            clf, cuf = cl - shift, cu - shift
+        else:
+            Cf, clf, cuf = np.zeros((0, int(free.sum()))), cl, cu
+        solution = solve(self, Hf, hf, lo[free], hi[free], Cf, clf, cuf)
+        if solution.x is not None:
+            x = lo.copy()
+            x[free] = solution.x
+            solution.x = x
+        return solution
+
+    wrapped.__doc__ = solve.__doc__
+    return wrapped
+
+
 class DaqpBackend:
     """DAQP through persistent ``daqp.Model`` objects, one per problem shape.
 
@@ -150,6 +195,8 @@ class DaqpBackend:
     """
 
     name = "daqp"
+    #: smallest relative regularisation this backend solves reliably (hqp residual stages)
+    min_regularisation = 0.0
 
     def __init__(
         self, primal_tol: float = 1e-10, iter_limit: int = 1000, warm_start: bool = True
@@ -208,12 +255,14 @@ class QuadprogBackend:
     """quadprog (Goldfarb-Idnani dual active set) called directly: exact, no warm start."""
 
     name = "quadprog"
+    min_regularisation = 0.0
 
     def __init__(self) -> None:
         import quadprog
 
         self._solve = quadprog.solve_qp
 
+    @eliminating_pinned
     def solve(self, H, h, lo, hi, C, cl, cu) -> BackendSolution:  # noqa: D102
         ny = H.shape[0]
         eye = np.eye(ny)
@@ -256,6 +305,7 @@ class ProxsuiteBackend:
     """
 
     name = "proxsuite"
+    min_regularisation = 1e-5
 
     def __init__(self, eps_abs: float = 1e-10, eps_rel: float = 0.0, max_iter: int = 10000):
         import proxsuite
@@ -266,50 +316,49 @@ class ProxsuiteBackend:
         self.eps_rel = float(eps_rel)
         self.max_iter = int(max_iter)
 
+    @eliminating_pinned
     def solve(self, H, h, lo, hi, C, cl, cu) -> BackendSolution:  # noqa: D102
         ny = H.shape[0]
-        nc = C.shape[0]
-        key = (ny, nc)
+        thin = (cu - cl) <= THIN_BAND  # thin bands become equalities (see QpsolversBackend)
+        Aeq = C[thin]
+        beq = 0.5 * (cl[thin] + cu[thin])
+        Cin = C[~thin]
+        neq, nin = Aeq.shape[0], Cin.shape[0]
+        key = (ny, neq, nin)
         qp = self._objects.get(key)
-        lo_f = _finite(lo, -1.0)
-        hi_f = _finite(hi, 1.0)
-        cl_f = _finite(cl, -1.0)
-        cu_f = _finite(cu, 1.0)
-        Cm = C if nc else None
+        data = (
+            H,
+            h,
+            Aeq if neq else None,
+            beq if neq else None,
+            Cin if nin else None,
+            _finite(cl[~thin], -1.0) if nin else None,
+            _finite(cu[~thin], 1.0) if nin else None,
+            _finite(lo, -1.0),
+            _finite(hi, 1.0),
+        )
         if qp is None:
-            qp = self._proxqp.dense.QP(ny, 0, nc, True)
+            qp = self._proxqp.dense.QP(ny, neq, nin, True)
             qp.settings.eps_abs = self.eps_abs
             qp.settings.eps_rel = self.eps_rel
             qp.settings.max_iter = self.max_iter
             qp.settings.verbose = False
-            qp.init(H, h, None, None, Cm, cl_f if nc else None, cu_f if nc else None, lo_f, hi_f)
+            qp.init(*data)
             qp.solve()
             # only now is warm start from the previous result safe (proxsuite 0.8.0 crash)
             qp.settings.initial_guess = self._proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             self._objects[key] = qp
         else:
-            qp.update(
-                H,
-                h,
-                None,
-                None,
-                Cm,
-                cl_f if nc else None,
-                cu_f if nc else None,
-                lo_f,
-                hi_f,
-                update_preconditioner=True,
-            )
+            qp.update(*data, update_preconditioner=True)
             qp.solve()
         status = qp.results.info.status
         name = str(status).rsplit(".", 1)[-1]
         iterations = int(qp.results.info.iter)
         if name == "PROXQP_SOLVED":
             return BackendSolution(np.array(qp.results.x), "optimal", iterations)
-        if "INFEASIBLE" in name:
-            self._objects.pop(key, None)
-            return BackendSolution(None, "infeasible", iterations)
         self._objects.pop(key, None)
+        if "INFEASIBLE" in name:
+            return BackendSolution(None, "infeasible", iterations)
         return BackendSolution(None, "failed", iterations)
 
 
@@ -338,6 +387,9 @@ def _quiet_c_stdout() -> Iterator[None]:
 class QpsolversBackend:
     """Any solver known to :mod:`qpsolvers` (a new solver object every call).
 
+    First-order and interior-point solvers need a better-conditioned Hessian than the
+    active-set ones: :attr:`min_regularisation` is ``1e-5`` (``0`` for daqp / quadprog).
+
     Parameters
     ----------
     solver
@@ -358,16 +410,23 @@ class QpsolversBackend:
             )
         self._qpsolvers = qpsolvers
         self.name = solver
+        self.min_regularisation = 0.0 if solver in ("daqp", "quadprog") else 1e-5
         self.settings = {**BACKEND_SETTINGS.get(solver, {}), **settings}
         self._sparse = solver in qpsolvers.sparse_solvers and solver not in qpsolvers.dense_solvers
 
+    @eliminating_pinned
     def solve(self, H, h, lo, hi, C, cl, cu) -> BackendSolution:  # noqa: D102
-        fu = np.isfinite(cu)
-        fl = np.isfinite(cl)
+        # a band thinner than the solver's tolerance is an equality at its centre for a
+        # first-order / interior-point solver (two near-coincident inequalities stall it)
+        thin = (cu - cl) <= THIN_BAND
+        fu = np.isfinite(cu) & ~thin
+        fl = np.isfinite(cl) & ~thin
         G = np.vstack((C[fu], -C[fl])) if C.shape[0] else None
         g = np.concatenate((cu[fu], -cl[fl])) if C.shape[0] else None
         if G is not None and G.shape[0] == 0:
             G = g = None
+        Aeq = C[thin] if thin.any() else None
+        beq = 0.5 * (cl[thin] + cu[thin]) if thin.any() else None
         P = H
         if self._sparse:
             import scipy.sparse as sp
@@ -375,11 +434,13 @@ class QpsolversBackend:
             P = sp.csc_matrix(H)
             if G is not None:
                 G = sp.csc_matrix(G)
+            if Aeq is not None:
+                Aeq = sp.csc_matrix(Aeq)
         quiet = _quiet_c_stdout() if self.name == "osqp" else contextlib.nullcontext()
         try:
             with warnings.catch_warnings(), quiet:
                 warnings.simplefilter("ignore")
-                problem = self._qpsolvers.Problem(P, h, G, g, None, None, lo, hi)
+                problem = self._qpsolvers.Problem(P, h, G, g, Aeq, beq, lo, hi)
                 solution = self._qpsolvers.solve_problem(problem, solver=self.name, **self.settings)
         except Exception as exc:  # a backend error is a failed solve, not a crash
             raise SolverError(f"{self.name} raised {type(exc).__name__}: {exc}") from exc

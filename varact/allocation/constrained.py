@@ -166,8 +166,17 @@ class ConstrainedAllocator(Allocator):
                 solution = ConvexSolution(np.zeros(0), (0.0,))
             elif use_bnb:
                 zones = problem.dead_zones[problem.free] / problem.scale_x
+                failures: list[str] = []
+
+                def node(lo: Array, hi: Array) -> ConvexSolution | None:
+                    try:
+                        return self.convex(problem, lo, hi)
+                    except SolveFailed as exc:  # an unsolvable node is dropped, and reported
+                        failures.append(str(exc))
+                        return None
+
                 outcome = branch_and_bound(
-                    lambda lo, hi: self.convex(problem, lo, hi),
+                    node,
                     problem.lo_x,
                     problem.hi_x,
                     zones,
@@ -175,6 +184,9 @@ class ConstrainedAllocator(Allocator):
                 )
                 info["nodes"] = outcome.nodes
                 notes.extend(outcome.notes)
+                if failures:
+                    info["failed_nodes"] = len(failures)
+                    notes.append(f"{len(failures)} dead-zone node(s) failed to solve: dropped")
                 solution = outcome.solution
                 if outcome.hit_limit:
                     status = Status.WORK_LIMIT

@@ -115,10 +115,12 @@ def branch_and_bound(
     for i in dz:
         options = pieces(lo[i], hi[i], zones[i])
         if not options:
-            # the window lies inside the dead zone: hold the force at the nearest zone edge
-            edge = zones[i] if hi[i] > 0 else -zones[i]
-            lo[i] = hi[i] = 0.0 if lo[i] <= 0 <= hi[i] else edge
-            notes.append(f"force {int(i)}: no admissible value in its window; held at {edge:g}")
+            # the rate-limit window lies inside the dead zone and excludes 0: the rate limit
+            # wins (the actuator could not reach an admissible value in one step anyway)
+            notes.append(
+                f"force {int(i)}: its rate-limit window lies inside its dead zone; "
+                "kept in the window (it produces no thrust this step)"
+            )
             continue
         piece_lists[int(i)] = options
         lo[i] = min(p[0] for p in options)
@@ -154,6 +156,12 @@ def branch_and_bound(
         bad = offenders(solution.x)
         if not bad:
             best = solution
+            # values within tol * z of 0 count as off: make them exactly 0 (when allowed)
+            x = solution.x
+            tiny = candidates[np.abs(x[candidates]) <= low_cut]
+            if tiny.size:
+                ok = tiny[(node_lo[tiny] <= 0) & (node_hi[tiny] >= 0)]
+                x[ok] = 0.0
             continue
         x = solution.x
         depth = {i: min(abs(x[i]), zones[i] - abs(x[i])) for i in bad}

@@ -21,8 +21,9 @@ Array = NDArray[np.float64]
 def respect_dead_zones(problem: AllocationProblem, forces: Array) -> Array:
     """Move every force inside its dead zone to the nearest admissible value.
 
-    Admissible values are 0 (when within the effective bounds) and ``+-z_i`` clipped to the
-    bounds; the nearest one is taken. Forces outside their dead zone are unchanged.
+    Admissible values are 0 and ``+-z_i``, when within the effective bounds; the nearest one is
+    taken. Forces outside their dead zone are unchanged, and so is a force whose rate-limit
+    window lies inside its dead zone (the rate limit wins: it produces no thrust this step).
     """
     z = problem.dead_zones
     f = np.array(forces, dtype=float)
@@ -30,10 +31,6 @@ def respect_dead_zones(problem: AllocationProblem, forces: Array) -> Array:
     for i in np.flatnonzero(inside):
         lo, hi = problem.lo[i], problem.hi[i]
         candidates = [c for c in (0.0, z[i], -z[i]) if lo <= c <= hi]
-        if not candidates:  # the rate window sits inside the dead zone: the bounds win
-            candidates = [
-                c for c in (0.0, z[i], -z[i]) if problem.lower[i] <= c <= problem.upper[i]
-            ]
         if candidates:
             f[i] = min(candidates, key=lambda c: abs(c - f[i]))
     return f
@@ -74,5 +71,5 @@ def fallback_forces(problem: AllocationProblem, gamma: float = 1e4) -> tuple[Arr
         previous = problem.previous if problem.previous is not None else np.zeros(problem.n)
         forces = np.clip(previous, problem.lo, problem.hi)
         which = "previous_clipped"
-    forces = np.clip(respect_dead_zones(problem, forces), problem.lower, problem.upper)
+    forces = np.clip(respect_dead_zones(problem, forces), problem.lo, problem.hi)
     return forces, which

@@ -127,7 +127,7 @@ def build_qp(
     *,
     hard_rows: NDArray[np.intp] | None = None,
     hard_targets: Array | None = None,
-    band: float = 1e-9,
+    band: float = 1e-8,
     lo_x: Array | None = None,
     hi_x: Array | None = None,
     description: str = "",

@@ -2,14 +2,15 @@
 
 Level 1's weighted residual is minimised within the bounds; level 2's is minimised among the
 forces that keep level 1 at what it achieved (within a band of ``band`` in normalised row units,
-``1e-9`` by default); and so on; finally the effort is minimised among the forces that keep every
+``1e-8`` by default); and so on; finally the effort is minimised among the forces that keep every
 level. A level that cannot be attained within the limits is reported in ``infeasible_tasks``
 (status ``"task_infeasible"``): the lower levels still get what is left. When every level is
 attainable this is one QP (see :mod:`varact.allocation.staged`).
 
-Residual stages carry a regularisation ``reg * h_ref`` (``1e-8`` relative) so that their
-solution is unique; it moves a level's achieved value by a relative O(reg) only when that level
-is not attainable.
+Residual stages carry a regularisation ``reg * h_ref`` (``1e-8`` relative; at least the
+backend's ``min_regularisation``, ``1e-5`` for first-order and interior-point solvers) so that
+their solution is unique; it moves a level's achieved value by a relative O(reg) only when that
+level is not attainable.
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ class HierarchicalQP(ConstrainedAllocator):
         effort: float = 1e-3,
         dead_zones: str = "exact",
         max_nodes: int = 256,
-        band: float = 1e-9,
+        band: float = 1e-8,
         reg: float = 1e-8,
         solver_options: dict[str, Any] | None = None,
     ) -> None:
@@ -96,7 +97,7 @@ class HierarchicalQP(ConstrainedAllocator):
             lo_x,
             hi_x,
             band=self.band,
-            reg=self.reg,
+            reg=max(self.reg, self.backend.min_regularisation),
             timer=timer,
         )
         self._build_time += timer[0]

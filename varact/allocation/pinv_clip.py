@@ -40,7 +40,7 @@ class PinvClip(Allocator):
         start = perf_counter()
         raw = self._pinv.solve(problem)
         forces = np.minimum(np.maximum(raw.forces, problem.lo), problem.hi)
-        if problem.has_dead_zones:
+        if problem.dead_zones.any():
             forces = respect_dead_zones(problem, forces)
         return AllocationResult(
             forces,

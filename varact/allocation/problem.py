@@ -64,8 +64,9 @@ class AllocationProblem:
         Preferred forces (N), shape ``(n,)``; default 0.
     efficiency
         Efficiency ``d_i`` in [0, 1] of each thruster, for reporting; a force with ``d_i = 0`` is
-        *lost* and the constrained allocators command it exactly 0 (or as close to 0 as the rate
-        limit allows). Without it, a force whose column is zero in every task counts as lost.
+        *lost* and the constrained allocators command it exactly 0 (or, when the rate-limit
+        window excludes 0, the admissible value nearest to 0). Without it, a force whose column
+        is zero in every task counts as lost.
     actuation
         Optional actuation matrix (rows x n) whose rank decides which task levels the
         ``pinv-zeta`` allocator keeps (the report's ``A``); default: the stacked task matrix.
@@ -297,15 +298,16 @@ class AllocationProblem:
     def _prepare_scaled(self) -> None:
         """Precompute the scaled, reduced form the QP allocators work in.
 
-        Lost forces are removed (their value is fixed at ``clip(0, lo, hi)``); the remaining
-        ones are scaled, ``x = f / force_scale``, so that every variable is O(1).
+        Lost forces are removed (their value is fixed at the admissible value nearest to 0:
+        0 unless the rate-limit window excludes it); the remaining ones are scaled,
+        ``x = f / force_scale``, so that every variable is O(1).
         """
         free = np.flatnonzero(~self.lost)
         self.free = free
         fixed = np.zeros(self.n)
         lost = self.lost
-        if lost.any():
-            fixed[lost] = np.clip(0.0, self.lo[lost], self.hi[lost])
+        for i in np.flatnonzero(lost):
+            fixed[i] = _nearest_to_zero(self.lo[i], self.hi[i], self.dead_zones[i])
         self.fixed_forces = fixed
         s = self.force_scale[free]
         self.scale_x = s
@@ -379,6 +381,15 @@ class AllocationProblem:
     def __repr__(self) -> str:
         names = ", ".join(f"{t.name}(p{t.priority})" for t in self.tasks)
         return f"AllocationProblem(n={self.n}, tasks=[{names}])"
+
+
+def _nearest_to_zero(lo: float, hi: float, zone: float) -> float:
+    """The admissible value of ``[lo, hi]`` (dead zone ``zone``) nearest to 0."""
+    value = min(max(0.0, lo), hi)
+    if value == 0.0 or abs(value) >= zone:
+        return value
+    edge = zone if value > 0 else -zone
+    return edge if lo <= edge <= hi else value  # no admissible value: the window wins
 
 
 def _broadcast(name: str, value: float | ArrayLike, n: int) -> Array:

@@ -70,7 +70,7 @@ class PrioritisedQP(ConstrainedAllocator):
         effort: float = 1e-3,
         dead_zones: str = "exact",
         max_nodes: int = 256,
-        band: float = 1e-9,
+        band: float = 1e-8,
         solver_options: dict[str, Any] | None = None,
     ) -> None:
         super().__init__(effort=effort, dead_zones=dead_zones, max_nodes=max_nodes)

@@ -66,7 +66,7 @@ class Redistributed(Allocator):
             free &= ~(over | under)
         x = np.minimum(np.maximum(x, lo), hi)
         forces = problem.forces_from_scaled(x)
-        if problem.has_dead_zones:
+        if problem.dead_zones.any():
             forces = respect_dead_zones(problem, forces)
         return AllocationResult(
             forces,

@@ -10,10 +10,13 @@ Given the first ``n_hard`` priority levels as *hard* and a final objective:
    around the value achieved (the level is reported *not attainable*); then minimise the final
    objective subject to every band.
 
-Bands have half-width ``band`` in normalised row units (``|G_r x / |G_r| - t_r / |G_r|| <=
-band``, ``x`` the scaled forces), the "tiny documented tolerance band". Rows with a negligible
-norm (e.g. every force able to move them is lost) cannot be held: they are attained only if
-their target is 0.
+Bands have half-width ``band`` in normalised row units, ``|G_r x / |G_r| - t_r / |G_r|| <=
+band`` with ``x`` the scaled forces (default ``1e-8``: the "tiny documented tolerance band"; a
+stage the solver wrongly calls infeasible is retried with wider bands, see ``_run_widening``).
+Rows with a negligible norm (e.g. every force able to move them is lost) cannot be held: they
+are attained only if their target is 0. Rows dependent on rows already held are not held again
+(their band is implied), and once the held rows determine every force the remaining stages are
+skipped.
 """
 
 from __future__ import annotations
@@ -53,7 +56,7 @@ def solve_staged(
     lo_x: Array,
     hi_x: Array,
     *,
-    band: float = 1e-9,
+    band: float = 1e-8,
     reg: float = 1e-8,
     timer: list[float] | None = None,
 ) -> StagedOutcome:
@@ -83,9 +86,10 @@ def solve_staged(
     held = problem.held
     stop = problem.level_rows[n_hard - 1].stop
 
-    def build(*args, **kwargs) -> QPData:
+    def build(*args, band_override: float | None = None, **kwargs) -> QPData:
         start = perf_counter()
-        qp = build_qp(problem, *args, band=band, lo_x=lo_x, hi_x=hi_x, **kwargs)
+        width = band if band_override is None else band_override
+        qp = build_qp(problem, *args, band=width, lo_x=lo_x, hi_x=hi_x, **kwargs)
         if timer is not None:
             timer[0] += perf_counter() - start
         return qp
@@ -97,11 +101,14 @@ def solve_staged(
         solution = run(build(final_factors, effort, hard_rows=rows, description="all levels"))
         if solution.ok:
             return StagedOutcome(solution.x, [])
-        if solution.status == "failed":
-            return StagedOutcome(None, [], failed=True)
+        # infeasible, or a failed solve (interior-point solvers may fail on a thin band
+        # instead of saying infeasible): go level by level
     unattained: list[int] = []
+    basis: list[Array] = []
     rows_so_far: list[NDArray[np.intp]] = []
     goals_so_far: list[Array] = []
+    nx = problem.Gs.shape[1]
+    x_last: Array | None = None
     for j in range(n_hard):
         level = problem.level_rows[j]
         all_rows = np.arange(level.start, level.stop)
@@ -110,28 +117,82 @@ def solve_staged(
             unattained.append(j)
         if not rows.size:
             continue
+        if x_last is not None and len(basis) >= nx:
+            # the levels above already determine every force: nothing is left to choose
+            error = np.abs(problem.Gn[rows] @ x_last - problem.tn[rows]).max()
+            if error > 10 * band and j not in unattained:
+                unattained.append(j)
+            continue
         factors = np.zeros(t.shape[0])
         factors[rows] = problem.row_weights[rows]
         hard = np.concatenate(rows_so_far) if rows_so_far else None
         goals = np.concatenate(goals_so_far) if goals_so_far else None
-        solution = run(
-            build(factors, reg, hard_rows=hard, hard_targets=goals, description=f"level {j}")
+        solution = _run_widening(
+            run,
+            build,
+            band,
+            factors,
+            reg,
+            hard_rows=hard,
+            hard_targets=goals,
+            description=f"level {j}",
         )
-        if not solution.ok:
+        if solution is None:
             return StagedOutcome(None, unattained, failed=True)
+        x_last = solution.x
         achieved = problem.Gn[rows] @ solution.x
-        if np.abs(achieved - problem.tn[rows]).max() <= 10 * band:
-            goals_so_far.append(problem.tn[rows])
-        else:
-            goals_so_far.append(achieved)
-            if j not in unattained:
-                unattained.append(j)
-        rows_so_far.append(rows)
+        attained = np.abs(achieved - problem.tn[rows]).max() <= 10 * band
+        if not attained and j not in unattained:
+            unattained.append(j)
+        # hold only rows independent of those already held: a dependent row's band is implied,
+        # and dependent constraints defeat first-order and interior-point solvers
+        keep = _independent(problem.Gn, rows, basis)
+        rows_so_far.append(rows[keep])
+        goals_so_far.append((problem.tn[rows] if attained else achieved)[keep])
+    if x_last is not None and len(basis) >= nx:
+        return StagedOutcome(x_last, sorted(unattained))
     hard = np.concatenate(rows_so_far) if rows_so_far else None
     goals = np.concatenate(goals_so_far) if goals_so_far else None
-    solution = run(
-        build(final_factors, effort, hard_rows=hard, hard_targets=goals, description="final")
+    solution = _run_widening(
+        run,
+        build,
+        band,
+        final_factors,
+        effort,
+        hard_rows=hard,
+        hard_targets=goals,
+        description="final",
     )
-    if not solution.ok:
+    if solution is None:
         return StagedOutcome(None, unattained, failed=True)
     return StagedOutcome(solution.x, sorted(unattained))
+
+
+def _independent(Gn: Array, rows: NDArray[np.intp], basis: list[Array]) -> NDArray[np.bool_]:
+    """Mark the rows of ``Gn`` that are independent of ``basis`` (updated in place)."""
+    keep = np.zeros(rows.size, dtype=bool)
+    for k, r in enumerate(rows):
+        v = Gn[r].copy()
+        for b in basis:
+            v -= (b @ v) * b
+        norm = float(np.linalg.norm(v))
+        if norm > 1e-9:
+            basis.append(v / norm)
+            keep[k] = True
+    return keep
+
+
+def _run_widening(run, build, band, *args, **kwargs) -> BackendSolution | None:
+    """Run a stage whose bands are feasible by construction.
+
+    If the solver disagrees (round-off on a thin band), retry with a band 1e2, then 1e4 times
+    wider (first-order and interior-point solvers need it more often than the active-set ones).
+    """
+    solution = run(build(*args, **kwargs))
+    if solution.ok:
+        return solution
+    for factor in (1e2, 1e4):
+        solution = run(build(*args, band_override=factor * band, **kwargs))
+        if solution.ok:
+            return solution
+    return None
