@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from varact._validation import as_finite_float
-from varact.allocation.backends import BackendSolution
+from varact.allocation.backends import BackendSolution, QuadprogBackend
 from varact.allocation.base import Allocator
 from varact.allocation.deadzone import branch_and_bound
 from varact.allocation.fallback import fallback_forces
@@ -104,6 +104,7 @@ class ConstrainedAllocator(Allocator):
         self._solves = 0
         self._exact_snap = True
         self.prepared: QPData | None = None
+        self._second: QuadprogBackend | None = None
         self._factors: tuple[AllocationProblem, Array] | None = None
         #: whether convex() must compute the objective key (only the dead-zone search needs it)
         self.need_key = True
@@ -134,6 +135,24 @@ class ConstrainedAllocator(Allocator):
             qp = QPData(qp.H, qp.h, lo, hi, qp.C, qp.cl, qp.cu, qp.nx, qp.split, qp.description)
         self._build_time += perf_counter() - start
         return qp
+
+    def stage_runner(self, backend):
+        """A ``run(qp)`` callable for :func:`~varact.allocation.staged.solve_staged`.
+
+        It carries a ``second_opinion`` (quadprog, exact) used when the backend rejects a stage
+        that is feasible by construction.
+        """
+
+        def run(qp: QPData) -> BackendSolution:
+            return self.run_backend(backend, qp)
+
+        def second_opinion(qp: QPData) -> BackendSolution:
+            if self._second is None:
+                self._second = QuadprogBackend()
+            return self.run_backend(self._second, qp)
+
+        run.second_opinion = second_opinion  # type: ignore[attr-defined]
+        return run
 
     def run_backend(self, backend, qp: QPData) -> BackendSolution:
         """Call ``backend`` on ``qp``, timing it and snapping the solution to the bounds."""

@@ -73,6 +73,9 @@ class HierarchicalQP(ConstrainedAllocator):
     def _run(self, qp: QPData):
         return self.run_backend(self.backend, qp)
 
+    def _stage_run(self):
+        return self.stage_runner(self.backend)
+
     def build(self, problem: AllocationProblem) -> QPData:
         """Return the optimistic QP: every level as an equality band, minimise the effort."""
         rows = np.flatnonzero(problem.held)
@@ -90,7 +93,7 @@ class HierarchicalQP(ConstrainedAllocator):
         timer = [0.0]
         outcome = solve_staged(
             problem,
-            self._run,
+            self._stage_run(),
             len(problem.levels),
             zero,
             self.effort,

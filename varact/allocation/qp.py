@@ -91,6 +91,9 @@ class PrioritisedQP(ConstrainedAllocator):
     def _run(self, qp: QPData):
         return self.run_backend(self.backend, qp)
 
+    def _stage_run(self):
+        return self.stage_runner(self.backend)
+
     def factors(self, problem: AllocationProblem) -> np.ndarray:
         """Row factors of the weighted objective (0 on priority-1 rows when ``path="hard"``)."""
         cached = self._factors
@@ -133,7 +136,15 @@ class PrioritisedQP(ConstrainedAllocator):
             return ConvexSolution(x, (objective_value(problem, x, factors, self.effort),))
         timer = [0.0]
         outcome = solve_staged(
-            problem, self._run, 1, factors, self.effort, lo_x, hi_x, band=self.band, timer=timer
+            problem,
+            self._stage_run(),
+            1,
+            factors,
+            self.effort,
+            lo_x,
+            hi_x,
+            band=self.band,
+            timer=timer,
         )
         self._build_time += timer[0]
         if outcome.failed:

@@ -188,9 +188,17 @@ def _run_widening(run, build, band, *args, **kwargs) -> BackendSolution | None:
     If the solver disagrees (round-off on a thin band), retry with a band 1e2, then 1e4 times
     wider (first-order and interior-point solvers need it more often than the active-set ones).
     """
-    solution = run(build(*args, **kwargs))
+    qp = build(*args, **kwargs)
+    solution = run(qp)
     if solution.ok:
         return solution
+    # an active-set solver can call a degenerate feasible stage (more active constraints than
+    # variables) infeasible: ask the allocator's second opinion (quadprog) on the same QP
+    second = getattr(run, "second_opinion", None)
+    if second is not None:
+        solution = second(qp)
+        if solution.ok:
+            return solution
     for factor in (1e2, 1e4):
         solution = run(build(*args, band_override=factor * band, **kwargs))
         if solution.ok:
