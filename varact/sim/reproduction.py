@@ -298,7 +298,7 @@ def plot_yaw_rates(results: Sequence[SimulationResult], cases: Sequence[Reproduc
     groups: dict[str, list[int]] = {}
     for index, case in enumerate(cases):
         groups.setdefault(case.actuation_label, []).append(index)
-    fig, axes = plt.subplots(len(groups), 1, figsize=(9.0, 3.2 * len(groups)), sharex=True,
+    fig, axes = plt.subplots(len(groups), 1, figsize=(10.5, 3.2 * len(groups)), sharex=True,
                              layout="constrained", squeeze=False)
     colours = plt.get_cmap("viridis")
     for ax, (label, indices) in zip(axes[:, 0], groups.items(), strict=True):
@@ -315,7 +315,7 @@ def plot_yaw_rates(results: Sequence[SimulationResult], cases: Sequence[Reproduc
         ax.set_ylabel("yaw rate r [rad/s]")
         ax.set_title(f"thruster 1 lost, {label}")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, ncol=2, loc="upper right")
+        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     axes[-1, 0].set_xlabel("time t [s]")
     fig.suptitle("Report Figure 6: the free yaw rate under law C (pinv-zeta, no limits)")
     return fig
