@@ -78,7 +78,7 @@ def test_hqp_is_lexicographic(problem, solver):
     r2_ref = float(np.sum(problem.tasks[1].residual(best12) ** 2))
     r2 = float(np.sum(result.residual["orient"] ** 2))
     # (the reference is itself a 1e6-weighted approximation of the strict hierarchy)
-    assert r2 <= r2_ref + 1e-5 * (r2_ref + float(np.sum(problem.tasks[1].target**2)) + 1e-3)
+    assert r2 <= r2_ref + 1e-5 * (r2_ref + float(np.sum(problem.tasks[1].target ** 2)) + 1e-3)
 
 
 def test_effort_scale_invariance():

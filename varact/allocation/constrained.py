@@ -219,8 +219,7 @@ class ConstrainedAllocator(Allocator):
                 solution = self.convex(problem, problem.lo_x, problem.hi_x)
                 if solution is None:
                     raise SolveFailed("the convex problem is infeasible")
-        except SolveFailed as exc:
-            self.stats["fallbacks"] += 1
+        except SolveFailed as exc:  # counted by Allocator.allocate
             forces, which = fallback_forces(problem)
             notes.append(f"{self.solver_name} failed ({exc}); forces from the fallback ({which})")
             return AllocationResult(
