@@ -108,8 +108,14 @@ def supply_vessel(critical_speed: float = 4.0, minimum_efficiency: float = 0.0) 
     main propellers (pure surge) at y = -8 and +8 m, 800 kN ahead and 500 kN astern, rate limit
     100 kN/s. The tunnel thrusters lose effect with forward speed (cross flow):
     ``d(u) = clip(1 - |u| / critical_speed, minimum_efficiency, 1)`` with U_c = 4 m/s by
-    default, so above 4 m/s only the colinear main propellers remain (law C').
-    Dynamics: :meth:`Fossen3DOF.supply_vessel` with Coriolis terms, since it runs at speed.
+    default, so above 4 m/s only the colinear main propellers remain. Dynamics:
+    :meth:`Fossen3DOF.supply_vessel` with Coriolis terms, since it runs at speed.
+
+    Law C' is *not* available for this model: its inertia matrix couples sway and yaw
+    (M[1, 2] != 0), so the sideslip's second derivative would depend on the yaw jerk, and
+    :class:`~varact.guidance.LawCPrime` refuses it. With ``minimum_efficiency = 0`` the path
+    therefore cannot be followed above U_c (the selector reports it); a small residual
+    efficiency (e.g. 0.1-0.2, tunnels rarely lose all effect) keeps law C available.
 
     Note: reference-data.md lists the main propellers' moment row as [-8, 8] for y = -8, +8;
     with the column ``x sin a - y cos a`` a propeller at y = -8 m pushing ahead gives +8 N m/N
