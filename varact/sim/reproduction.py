@@ -149,7 +149,7 @@ class ReproductionCase:
     beta3: float
     kind: str
     size: float
-    duration: float = 40.0
+    duration: float = 30.0
     control_rate: float = 50.0
 
     def __post_init__(self) -> None:
@@ -195,7 +195,7 @@ class ReproductionCase:
 
 def figure6_cases(angle_pairs: Sequence[tuple[float, float]] = ANGLE_PAIRS,
                   diameters: Sequence[float] = DIAMETERS,
-                  slopes: Sequence[float] = LINE_SLOPES, duration: float = 40.0,
+                  slopes: Sequence[float] = LINE_SLOPES, duration: float = 30.0,
                   control_rate: float = 50.0) -> list[ReproductionCase]:
     """Every (angle pair, path) case of Figure 6: circles first, then lines, per pair."""
     return [ReproductionCase(b2, b3, kind, size, duration, control_rate)
