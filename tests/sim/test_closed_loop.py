@@ -135,6 +135,9 @@ def test_bad_simulate_arguments():
         simulate(vehicle, circle, allocator="nope")
     with pytest.raises(ValueError, match="law"):
         simulate(vehicle, circle, law=3)
+    with pytest.raises(ValueError, match=r"dead_zone.*rate_limit \* dt"):
+        simulate(crab3(dead_zone=0.5, rate_limit=20.0), circle, duration=1.0,
+                 control_rate=50.0)
     with pytest.raises(ValueError, match=r"estimated_efficiency\[1\]"):
         simulate(vehicle, circle, duration=0.1,
                  estimated_efficiency=lambda t, state: [1.0, 1.2, 1.0])

@@ -79,6 +79,24 @@ def _estimate_function(estimate: EfficiencyLike, vehicle: Vehicle):
     return schedule
 
 
+def _check_dead_zones_reachable(vehicle: Vehicle, dt: float) -> None:
+    """Refuse a thruster whose dead zone cannot be crossed from 0 within one control step.
+
+    From zero thrust, a command must reach ``dead_zone`` in one step to produce anything; with
+    ``rate_limit * dt < dead_zone`` no admissible command does, and the thruster stays off for
+    the whole run without any allocator being at fault.
+    """
+    reach = vehicle.rate_limits * dt
+    blocked = (vehicle.dead_zones > 0) & (reach < vehicle.dead_zones)
+    if blocked.any():
+        i = int(np.flatnonzero(blocked)[0])
+        raise ValidationError(
+            f"thrusters[{i}] ({vehicle.thruster_names[i]}).dead_zone",
+            f"a dead zone <= rate_limit * dt = {reach[i]:g} N (the most a command can change "
+            f"in one control step of {dt:g} s)", float(vehicle.dead_zones[i]),
+            "Raise the rate limit or lower the control rate, or the thruster can never start.")
+
+
 def _progress(total: int, enabled: bool | None):
     if enabled is None:
         enabled = sys.stderr.isatty() and "pytest" not in sys.modules
@@ -179,6 +197,7 @@ def simulate(
         if substeps < 1 or abs(substeps * h - dt) > 1e-9 * dt:
             raise ValidationError("integration_step",
                                   f"a divisor of the control period {dt:g} s", h)
+    _check_dead_zones_reachable(vehicle, dt)
     state = vehicle.check_state(initial_state, "initial_state")
     follower.reset(state, None if initial_s is None else float(
         as_finite_array("initial_s", initial_s, ())))
