@@ -19,6 +19,7 @@ COMMANDS: dict[str, str] = {
     "compare": "varact.commands.compare",
     "list": "varact.commands.listing",
     "demo": "varact.commands.demo",
+    "bench": "varact.bench",
 }
 
 

@@ -73,7 +73,7 @@ BACKEND_SETTINGS: dict[str, dict[str, Any]] = {
         "polishing": True,
         "verbose": False,
     },
-    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": 10000},
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": 1000},
     "clarabel": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12},
     "highs": {"time_limit": 0.05},
     "quadprog": {},
@@ -300,14 +300,20 @@ class ProxsuiteBackend:
     ----------
     eps_abs, eps_rel
         Stopping tolerances (tight by default: see the module docstring).
-    max_iter
-        Iteration limit.
+    max_iter, max_iter_in
+        Outer and inner iteration limits (bounded: see ``__init__``).
     """
 
     name = "proxsuite"
     min_regularisation = 1e-5
 
-    def __init__(self, eps_abs: float = 1e-10, eps_rel: float = 0.0, max_iter: int = 10000):
+    def __init__(
+        self,
+        eps_abs: float = 1e-10,
+        eps_rel: float = 0.0,
+        max_iter: int = 1000,
+        max_iter_in: int = 100,
+    ):
         import proxsuite
 
         self._proxqp = proxsuite.proxqp
@@ -315,6 +321,9 @@ class ProxsuiteBackend:
         self.eps_abs = float(eps_abs)
         self.eps_rel = float(eps_rel)
         self.max_iter = int(max_iter)
+        # proxsuite 0.8.0 can run millions of inner iterations (seconds) on a warm-started
+        # degenerate update unless the inner loop is bounded too
+        self.max_iter_in = int(max_iter_in)
 
     @eliminating_pinned
     def solve(self, H, h, lo, hi, C, cl, cu) -> BackendSolution:  # noqa: D102
@@ -342,6 +351,7 @@ class ProxsuiteBackend:
             qp.settings.eps_abs = self.eps_abs
             qp.settings.eps_rel = self.eps_rel
             qp.settings.max_iter = self.max_iter
+            qp.settings.max_iter_in = self.max_iter_in
             qp.settings.verbose = False
             qp.init(*data)
             qp.solve()

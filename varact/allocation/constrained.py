@@ -25,7 +25,7 @@ from varact.allocation.fallback import fallback_forces
 from varact.allocation.formulation import QPData
 from varact.allocation.problem import AllocationProblem
 from varact.allocation.result import AllocationResult, Status
-from varact.errors import ValidationError
+from varact.errors import SolverError, ValidationError
 
 __all__ = ["ConstrainedAllocator", "ConvexSolution", "SolveFailed", "snap"]
 
@@ -157,8 +157,12 @@ class ConstrainedAllocator(Allocator):
     def run_backend(self, backend, qp: QPData) -> BackendSolution:
         """Call ``backend`` on ``qp``, timing it and snapping the solution to the bounds."""
         start = perf_counter()
-        solution = backend.solve(qp.H, qp.h, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
-        self._solve_time += perf_counter() - start
+        try:
+            solution = backend.solve(qp.H, qp.h, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
+        except SolverError as exc:  # the backend raised: this allocator's fallback handles it
+            raise SolveFailed(str(exc)) from exc
+        finally:
+            self._solve_time += perf_counter() - start
         self._solves += 1
         if solution.x is not None:
             if self._exact_snap or qp.split.size > 0:
