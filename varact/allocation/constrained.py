@@ -180,7 +180,7 @@ class ConstrainedAllocator(Allocator):
         self.need_key = use_bnb
         self.prepared = None  # a QP built once per problem, reused across dead-zone nodes
         self._factors = None  # per-call cache of the row factors (never reused across calls)
-        notes = list(problem.notes)
+        notes = list(problem.notes) if problem.notes else []
         status = Status.OPTIMAL
         info: dict[str, object] = {}
         nx = problem.free.size

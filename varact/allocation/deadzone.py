@@ -108,27 +108,40 @@ def branch_and_bound(
         A value counts as outside the dead zone when ``|x| >= z (1 - tol)`` or ``|x| <= tol z``.
     """
     notes: list[str] = []
-    lo = lo.copy()
-    hi = hi.copy()
     dz = np.flatnonzero(zones > 0)
-    piece_lists: dict[int, list[tuple[float, float]]] = {}
-    for i in dz:
-        options = pieces(lo[i], hi[i], zones[i])
-        if not options:
-            # the rate-limit window lies inside the dead zone and excludes 0: the rate limit
-            # wins (the actuator could not reach an admissible value in one step anyway)
+    z = zones[dz]
+    lo_d, hi_d = lo[dz], hi[dz]
+    has_off = (lo_d <= 0.0) & (hi_d >= 0.0)
+    fwd_lo = np.maximum(lo_d, z)
+    rev_hi = np.minimum(hi_d, -z)
+    has_fwd = fwd_lo <= hi_d
+    has_rev = lo_d <= rev_hi
+    empty = ~(has_off | has_fwd | has_rev)
+    if empty.any():
+        # the rate-limit window lies inside the dead zone and excludes 0: the rate limit wins
+        # (the actuator could not reach an admissible value in one step anyway)
+        for i in dz[empty]:
             notes.append(
                 f"force {int(i)}: its rate-limit window lies inside its dead zone; "
                 "kept in the window (it produces no thrust this step)"
             )
-            continue
-        piece_lists[int(i)] = options
-        lo[i] = min(p[0] for p in options)
-        hi[i] = max(p[1] for p in options)
-    candidates = np.array(sorted(piece_lists), dtype=np.intp)
+    # root relaxation: the hull of each force's pieces
+    lo = lo.copy()
+    hi = hi.copy()
+    keep = ~empty
+    lo[dz[keep]] = np.where(has_rev, lo_d, np.where(has_off, 0.0, fwd_lo))[keep]
+    hi[dz[keep]] = np.where(has_fwd, hi_d, np.where(has_off, 0.0, rev_hi))[keep]
+    candidates = dz[keep]
     cand_z = zones[candidates]
     low_cut = tol * cand_z
     high_cut = cand_z * (1 - tol)
+    piece_cache: dict[int, list[tuple[float, float]]] = {}
+
+    def piece_list(i: int) -> list[tuple[float, float]]:
+        options = piece_cache.get(i)
+        if options is None:
+            options = piece_cache[i] = pieces(lo[i], hi[i], zones[i])
+        return options
 
     def offenders(x: Array) -> list[int]:
         magnitude = np.abs(x[candidates])
@@ -167,7 +180,7 @@ def branch_and_bound(
         depth = {i: min(abs(x[i]), zones[i] - abs(x[i])) for i in bad}
         branch = max(bad, key=lambda i: depth[i])
         children = []
-        for low, high in piece_lists[branch]:
+        for low, high in piece_list(branch):
             low = max(low, node_lo[branch])
             high = min(high, node_hi[branch])
             if low > high:
@@ -187,7 +200,7 @@ def branch_and_bound(
         round_lo = node_lo.copy()
         round_hi = node_hi.copy()
         for i in offenders(x):
-            low, high = min(piece_lists[i], key=lambda p: max(p[0] - x[i], x[i] - p[1], 0.0))
+            low, high = min(piece_list(i), key=lambda p: max(p[0] - x[i], x[i] - p[1], 0.0))
             round_lo[i], round_hi[i] = low, high
         nodes += 1
         best = convex(round_lo, round_hi)

@@ -31,6 +31,8 @@ __all__ = ["QPData", "build_qp", "objective_value", "priority_row_factors"]
 
 Array = NDArray[np.float64]
 
+_NO_SPLIT = np.zeros(0, dtype=np.intp)  # shared, never written
+
 #: Proximal weight on the split parts of an L1-weighted force (relative to the normalised H).
 SPLIT_PROXIMAL = 1e-9
 
@@ -61,7 +63,7 @@ class QPData:
     cl: Array
     cu: Array
     nx: int
-    split: NDArray[np.intp] = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    split: NDArray[np.intp] = field(default_factory=lambda: _NO_SPLIT)
     description: str = ""
 
     def x_from_y(self, y: Array) -> Array:
@@ -158,13 +160,14 @@ def build_qp(
     mu = effort * problem.h_ref
     Gw = Gs * row_factors[:, None]
     H = Gs.T @ Gw
+    H += mu * problem.E_x
     nx = Gs.shape[1]
-    H.flat[:: nx + 1] += mu * problem.e_x
     g = Gw.T @ t
     if problem.has_preferred:
         g += mu * (problem.e_x * problem.xp)
-    top = float(H.diagonal().max()) if nx else 0.0
-    inv = 1.0 / top if top > 0 else 1.0  # normalise H to a unit largest diagonal
+    # normalise H to O(1) (any positive factor gives the same solution; this one is cheap)
+    top = problem.h_ref * (float(row_factors.max()) + effort) if row_factors.size else 1.0
+    inv = 1.0 / top if top > 0 else 1.0
     H *= inv
     g *= -inv
     lo = problem.lo_x if lo_x is None else lo_x
@@ -177,9 +180,9 @@ def build_qp(
     else:
         C = _no_rows(nx)
         cl = cu = _EMPTY
+    if not problem.has_linear_effort:
+        return QPData(H, g, lo, hi, C, cl, cu, nx, _NO_SPLIT, description)
     c = problem.c_x
-    if not c.any():
-        return QPData(H, g, lo, hi, C, cl, cu, nx, description=description)
     split = np.flatnonzero(c > 0)
     ns = split.size
     ny = nx + ns

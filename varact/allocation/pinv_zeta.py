@@ -47,6 +47,15 @@ def numerical_rank(matrix: np.ndarray, rank_tol: float = 1e-9) -> int:
     return int((sv > rank_tol * top).sum())
 
 
+def _pinv_solve(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``pinv(matrix) @ rhs`` from one thin SVD (same cutoff as :func:`numpy.linalg.pinv`)."""
+    u, sv, vt = np.linalg.svd(matrix, full_matrices=False)
+    cutoff = max(matrix.shape) * np.finfo(float).eps * sv[0] if sv.size else 0.0
+    keep = sv > cutoff
+    coefficients = (u.T[keep] @ rhs) / sv[keep]
+    return vt[keep].T @ coefficients
+
+
 def zeta_rows(problem: AllocationProblem, rank: int) -> tuple[int, list[int]]:
     """Return ``(k, kept_levels)``: the first ``k`` stacked rows, whole levels, with k <= rank."""
     kept: list[int] = []
@@ -85,7 +94,7 @@ class PinvZeta(Allocator):
         rank = numerical_rank(matrix, self.rank_tol)
         k, kept = zeta_rows(problem, rank)
         if k:
-            forces = np.linalg.pinv(problem.G[:k]) @ problem.target[:k]
+            forces = _pinv_solve(problem.G[:k], problem.target[:k])
         else:
             forces = np.zeros(problem.n)
         dropped = tuple(t.name for t in problem.tasks if t.priority not in kept)

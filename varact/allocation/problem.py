@@ -93,6 +93,7 @@ class AllocationProblem:
     """
 
     __slots__ = (
+        "E_x",
         "G",
         "Gs",
         "c_x",
@@ -103,6 +104,7 @@ class AllocationProblem:
         "held",
         "tn",
         "has_dead_zones",
+        "has_linear_effort",
         "has_preferred",
         "h_ref",
         "hi_x",
@@ -316,6 +318,7 @@ class AllocationProblem:
         self.hi_x = self.hi[free] / s
         self.xp = self.preferred[free] / s
         self.e_x = self.effort_weight[free]
+        self.E_x = np.diag(self.e_x)
         self.c_x = self.effort_linear[free]
         diag = (self.row_weights @ (self.Gs * self.Gs)) if free.size else np.zeros(0)
         h_ref = float(diag.mean()) if diag.size else 0.0
@@ -329,6 +332,8 @@ class AllocationProblem:
         self.tn = self.target / safe
         #: True when some force that is not lost has a dead zone > 0.
         self.has_dead_zones = bool(((self.dead_zones > 0) & ~self.lost).any())
+        #: True when some free force has an L1 effort weight > 0.
+        self.has_linear_effort = bool(self.c_x.any())
         #: True when some preferred force is non-zero.
         self.has_preferred = bool(self.xp.any())
 

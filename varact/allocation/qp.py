@@ -18,6 +18,7 @@ ProxQP object), or any solver installed for qpsolvers (``"osqp"``, ``"clarabel"`
 
 from __future__ import annotations
 
+from time import perf_counter
 from typing import Any
 
 import numpy as np
@@ -124,8 +125,13 @@ class PrioritisedQP(ConstrainedAllocator):
     def convex(self, problem, lo_x, hi_x) -> ConvexSolution | None:  # noqa: D102
         factors = self.factors(problem)
         if self.path == "weighted":
-            qp = self.bounded_qp(lambda: build_qp(problem, factors, self.effort), lo_x, hi_x)
-            solution = self._run(qp)
+            if self.need_key:  # dead-zone search: build once, change only the bounds
+                qp = self.bounded_qp(lambda: build_qp(problem, factors, self.effort), lo_x, hi_x)
+            else:  # one solve: the hot path of the control loop
+                start = perf_counter()
+                qp = build_qp(problem, factors, self.effort, lo_x=lo_x, hi_x=hi_x)
+                self._build_time += perf_counter() - start
+            solution = self.run_backend(self.backend, qp)
             if solution.status == "failed":
                 raise SolveFailed(f"{self.solver_name} returned no solution")
             if not solution.ok:
