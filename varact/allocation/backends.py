@@ -17,11 +17,20 @@ solvers are run with tight tolerances (see :data:`BACKEND_SETTINGS`); the accura
 the allocation test suite is :data:`BACKEND_ACCURACY` (relative, on forces and objective), which
 is what the tests check, in the way qpsolvers documents a tolerance per solver.
 
+Strict hierarchies (``hqp``, ``qp(path="hard")``) hold levels as thin equality bands. DAQP and
+quadprog solve these exactly (quadprog is also the "second opinion" when DAQP wrongly calls a
+degenerate stage infeasible). First-order and interior-point solvers get thin bands as
+equalities and a regularisation of at least ``min_regularisation``; on the random problems of
+the test suite (with dead zones and rate limits) ``hqp`` with proxqp / proxsuite still fails on a
+few per cent of them, and then returns the (admissible) fallback with status ``"fallback"``.
+
 Known traps handled here
 ------------------------
 - proxsuite 0.8.0 crashes when warm start from the previous result is set and ``update()`` is
   called before the first ``solve()``: the adapter calls ``init()`` for a new shape and only
-  switches the warm start on after a solve.
+  switches the warm start on after a solve. A warm-started degenerate update can also run
+  millions of inner iterations (seconds): the inner loop is bounded (``max_iter_in``).
+- DAQP 0.11 cannot ``update`` a zero-row constraint matrix: it is then left out of the update.
 - OSQP and Clarabel get CSC matrices (no conversion warning) and tight tolerances; HiGHS gets a
   time limit (it can hang on a degenerate QP).
 """

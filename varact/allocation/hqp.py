@@ -64,11 +64,13 @@ class HierarchicalQP(ConstrainedAllocator):
         super().__init__(effort=effort, dead_zones=dead_zones, max_nodes=max_nodes)
         self.band = as_finite_float("band", band)
         self.reg = as_finite_float("reg", reg)
-        self.backend = make_backend(solver, **(solver_options or {}))
+        self._solver_options = dict(solver_options or {})
+        self.backend = make_backend(solver, **self._solver_options)
         self.solver_name = self.backend.name
 
-    def reset(self) -> None:  # noqa: D102
-        self.backend = make_backend(self.solver_name)
+    def reset(self) -> None:
+        """Drop the persistent solver objects (warm starts) and start afresh."""
+        self.backend = make_backend(self.solver_name, **self._solver_options)
 
     def _run(self, qp: QPData):
         return self.run_backend(self.backend, qp)

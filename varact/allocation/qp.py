@@ -83,11 +83,13 @@ class PrioritisedQP(ConstrainedAllocator):
             raise ValidationError("path", "'weighted' or 'hard'", path)
         self.path = path
         self.band = as_finite_float("band", band)
-        self.backend = make_backend(solver, **(solver_options or {}))
+        self._solver_options = dict(solver_options or {})
+        self.backend = make_backend(solver, **self._solver_options)
         self.solver_name = self.backend.name
 
-    def reset(self) -> None:  # noqa: D102
-        self.backend = make_backend(self.solver_name)
+    def reset(self) -> None:
+        """Drop the persistent solver objects (warm starts) and start afresh."""
+        self.backend = make_backend(self.solver_name, **self._solver_options)
 
     def _run(self, qp: QPData):
         return self.run_backend(self.backend, qp)
