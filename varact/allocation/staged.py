@@ -4,6 +4,7 @@ Given the first ``n_hard`` priority levels as *hard* and a final objective:
 
 1. Optimistic try: every hard level as an equality band, minimise the final objective. When it
    is feasible (the usual case: every hard task attainable) that is the answer, in one solve.
+   It is skipped when there are more hard rows than forces.
 2. Otherwise, level by level: minimise the level's weighted residual (plus a tiny
    regularisation ``reg`` so the solution is unique) subject to the bands of the levels above;
    if the level is attained (residual within the band) its band is around its target, else
@@ -96,8 +97,10 @@ def solve_staged(
 
     unheld = ~held[:stop]
     trivially_unattained = bool(unheld.any()) and bool((t[:stop][unheld] != 0).any())
-    if not trivially_unattained:
-        rows = np.flatnonzero(held[:stop])
+    rows = np.flatnonzero(held[:stop])
+    # more equality rows than forces (e.g. a lost thruster): all levels at once is almost
+    # surely infeasible, so go level by level directly (it still finds consistent targets)
+    if not trivially_unattained and rows.size <= problem.Gs.shape[1]:
         solution = run(build(final_factors, effort, hard_rows=rows, description="all levels"))
         if solution.ok:
             return StagedOutcome(solution.x, [])
@@ -175,7 +178,7 @@ def _independent(Gn: Array, rows: NDArray[np.intp], basis: list[Array]) -> NDArr
         v = Gn[r].copy()
         for b in basis:
             v -= (b @ v) * b
-        norm = float(np.linalg.norm(v))
+        norm = float(np.sqrt(v @ v))
         if norm > 1e-9:
             basis.append(v / norm)
             keep[k] = True
