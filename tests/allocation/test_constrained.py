@@ -21,7 +21,7 @@ from .helpers import (
 )
 
 SETTINGS = settings(
-    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True
+    max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True
 )
 
 
@@ -70,7 +70,7 @@ def test_forces_admissible_every_allocator(name, problem):
 
 @pytest.mark.parametrize("solver", ALL_BACKENDS)
 @pytest.mark.parametrize("name", ("qp", "hqp"))
-@settings(max_examples=8, deadline=None, derandomize=True)
+@settings(max_examples=20, deadline=None, derandomize=True)
 @given(problem=problems(dead_zones=True, rate=True))
 def test_forces_admissible_every_backend(name, solver, problem):
     result = make(name, solver).allocate(problem)
