@@ -28,10 +28,11 @@ from __future__ import annotations
 
 from varact.allocation.backends import available_backends
 from varact.allocation.base import Allocator, FunctionAllocator
-from varact.allocation.builder import problem_from_tasks, problem_from_vehicle
+from varact.allocation.builder import ProblemBuilder, problem_from_tasks, problem_from_vehicle
 from varact.allocation.effort import efficiency_effort
 from varact.allocation.formulation import QPData
 from varact.allocation.hqp import HierarchicalQP
+from varact.allocation.limits import ForceLimits
 from varact.allocation.pinv_clip import PinvClip
 from varact.allocation.pinv_zeta import PinvZeta
 from varact.allocation.problem import AllocationProblem
@@ -47,11 +48,13 @@ __all__ = [
     "AllocationProblem",
     "AllocationResult",
     "Allocator",
+    "ForceLimits",
     "FunctionAllocator",
     "HierarchicalQP",
     "PinvClip",
     "PinvZeta",
     "PrioritisedQP",
+    "ProblemBuilder",
     "QPData",
     "Redistributed",
     "Status",

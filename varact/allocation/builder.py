@@ -12,19 +12,21 @@ attribute, or a single task.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
-from varact._validation import as_finite_array
+from varact._validation import as_finite_array, check_positive
 from varact.allocation.effort import efficiency_effort
+from varact.allocation.limits import ForceLimits, broadcast, nonnegative
 from varact.allocation.problem import AllocationProblem
 from varact.allocation.task import Task
 from varact.errors import ValidationError
 
-__all__ = ["guidance_tasks", "problem_from_tasks", "problem_from_vehicle"]
+__all__ = ["ProblemBuilder", "guidance_tasks", "problem_from_tasks", "problem_from_vehicle"]
 
 
 def guidance_tasks(task_stack: Any) -> list[Any]:
@@ -52,6 +54,181 @@ def guidance_tasks(task_stack: Any) -> list[Any]:
     return items
 
 
+class ProblemBuilder:
+    """Builds the allocation problems of one vehicle, control step after control step.
+
+    Everything that does not change between steps (bounds, dead zones, rate limits, the control
+    step, ``M^-1``, the effort rule) is validated once, here; :meth:`build` then only checks the
+    per-step inputs (finite, right shapes) and assembles the problem. :func:`problem_from_tasks`
+    is this builder used once.
+
+    Parameters
+    ----------
+    lower, upper
+        Force bounds (N), (n,).
+    M, M_inv
+        Inertia matrix (r x r, kg and kg m^2) or its inverse (one of them).
+    dead_zones, rate_limits, dt, preferred, force_scale
+        As for :class:`~varact.allocation.AllocationProblem`.
+    effort
+        ``"uniform"`` (weight 1), ``"efficiency"`` (weights from
+        :func:`~varact.allocation.efficiency_effort`, recomputed only when ``d`` changes) or
+        an array of quadratic weights (n,).
+    effort_linear
+        With ``effort="efficiency"``: the scale of the L1 weight on the wasted part of a weak
+        thruster's force; otherwise the L1 weights themselves (scalar or (n,)).
+    effort_cap
+        Cap of the efficiency weights.
+    """
+
+    def __init__(
+        self,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        *,
+        M: ArrayLike | None = None,
+        M_inv: ArrayLike | None = None,
+        dead_zones: ArrayLike | None = None,
+        rate_limits: ArrayLike | None = None,
+        dt: float | None = None,
+        effort: str | ArrayLike = "uniform",
+        effort_linear: float | ArrayLike = 0.0,
+        effort_cap: float = 1e4,
+        preferred: ArrayLike | None = None,
+        force_scale: ArrayLike | None = None,
+    ) -> None:
+        n = np.shape(lower)[0] if np.ndim(lower) == 1 else None
+        if n is None:
+            raise ValidationError("lower", "an array of shape (n,)", np.shape(lower))
+        self.n = int(n)
+        if M_inv is not None:
+            Minv = as_finite_array("M_inv", M_inv, (None, None))
+        elif M is not None:
+            M_arr = as_finite_array("M", M, (None, None))
+            try:
+                Minv = np.linalg.inv(M_arr)
+            except np.linalg.LinAlgError:
+                raise ValidationError("M", "an invertible inertia matrix", M_arr) from None
+        else:
+            raise ValidationError("M", "the inertia matrix (or M_inv=...)", None)
+        if Minv.shape[0] != Minv.shape[1]:
+            raise ValidationError("M_inv", "a square matrix", f"shape {Minv.shape}")
+        self.M_inv = Minv
+        self.r = int(Minv.shape[0])
+        self.limits = ForceLimits.checked(self.n, lower, upper, dead_zones, rate_limits, dt,
+                                          force_scale)
+        self.preferred = None if preferred is None else as_finite_array(
+            "preferred", preferred, (self.n,))
+        self._effort_cap = check_positive("effort_cap", effort_cap)
+        if isinstance(effort, str):
+            if effort not in ("uniform", "efficiency"):
+                raise ValidationError("effort", "'uniform', 'efficiency' or an array", effort)
+            self.effort = effort
+        else:
+            self.effort = "given"
+        if self.effort == "efficiency":
+            scale = as_finite_array("effort_linear", effort_linear)
+            if scale.ndim:
+                raise ValidationError("effort_linear", "a scalar with effort='efficiency'", scale)
+            self._linear_scale = float(scale)
+            if self._linear_scale < 0:
+                raise ValidationError("effort_linear", "a value >= 0", self._linear_scale)
+            self._weights: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+            self._weights_for: bytes | None = None
+        else:
+            weight = broadcast("effort_weight", 1.0 if self.effort == "uniform" else effort,
+                               self.n)
+            if (weight <= 0).any():
+                raise ValidationError(
+                    "effort", "positive weights (the effort regularises the problem)", weight)
+            linear = nonnegative("effort_linear", effort_linear, self.n, 0.0)
+            weight.setflags(write=False)
+            linear.setflags(write=False)
+            self._weights = (weight, linear)
+
+    def _effort(self, efficiency: NDArray[np.float64] | None):
+        if self.effort != "efficiency":
+            return self._weights
+        if efficiency is None:
+            raise ValidationError("efficiency", "the efficiencies d (n,)", None,
+                                  "effort='efficiency' needs efficiency=...")
+        key = efficiency.tobytes()
+        if key != self._weights_for:
+            weight, linear = efficiency_effort(efficiency, linear=self._linear_scale,
+                                               cap=self._effort_cap)
+            weight.setflags(write=False)  # shared by every problem built with this d
+            linear.setflags(write=False)
+            self._weights = (weight, linear)
+            self._weights_for = key
+        return self._weights
+
+    def build(
+        self,
+        task_stack: Any,
+        bias: ArrayLike,
+        A: ArrayLike,
+        previous: ArrayLike | None = None,
+        efficiency: ArrayLike | None = None,
+    ) -> AllocationProblem:
+        """The problem of ``task_stack`` for bias ``n(nu)`` (r,) and actuation ``A`` (r x n).
+
+        ``previous`` is the last command (N), required when rate limits apply; ``efficiency``
+        is ``d`` (n,), for reporting, lost-thruster handling and the efficiency effort.
+        """
+        r, n = self.r, self.n
+        A_arr = as_finite_array("A", A, (r, n))
+        n_vec = as_finite_array("bias", bias, (r,))
+        previous_a = None if previous is None else as_finite_array("previous", previous, (n,))
+        if self.limits.step is not None and previous_a is None:
+            raise ValidationError(
+                "previous", "the previous command (N) because rate_limits are finite", None,
+                "Pass previous=<last command>, or rate_limits=None on the first step.")
+        if efficiency is None:
+            d = None
+        else:
+            d = as_finite_array("efficiency", efficiency, (n,))
+            if d.min() < 0 or d.max() > 1:
+                raise ValidationError("efficiency", "values in [0, 1]", d)
+        MinvA = self.M_inv @ A_arr
+        Minv_n = self.M_inv @ n_vec
+        tasks = []
+        for item in guidance_tasks(task_stack):
+            name = str(item.name)
+            S = as_finite_array(f"task {name!r}: S", item.S)
+            if S.ndim == 1:
+                S = S.reshape(1, -1)
+            if S.ndim != 2 or S.shape[1] != r:
+                raise ValidationError(
+                    f"task {name!r}: S", f"an array of shape (k, {r})", f"shape {S.shape}"
+                )
+            k = S.shape[0]
+            target = as_finite_array(f"task {name!r}: target", item.target).reshape(-1)
+            if target.shape != (k,):
+                raise ValidationError(
+                    f"task {name!r}: target", f"shape ({k},)", f"shape {target.shape}"
+                )
+            priority = item.priority
+            if isinstance(priority, bool) or not isinstance(priority, (int, np.integer)) \
+                    or priority < 1:
+                raise ValidationError(f"task {name!r}: priority", "an integer >= 1", priority)
+            weight = getattr(item, "weight", 1.0)
+            if type(weight) is float and weight > 0.0 and weight != math.inf:
+                weights = np.full(k, weight)
+            else:
+                weight = as_finite_array(f"task {name!r}: weight", weight)
+                weights = np.full(k, float(weight)) if weight.ndim == 0 else weight.reshape(-1)
+                if weights.shape != (k,) or (weights <= 0).any():
+                    raise ValidationError(f"task {name!r}: weight",
+                                          f"a positive scalar or ({k},) array", weight)
+            tasks.append(Task.from_checked(name, S @ MinvA, target + S @ Minv_n, int(priority),
+                                           weights))
+        if not tasks:
+            raise ValidationError("tasks", "at least one task", "an empty task stack")
+        weight, linear = self._effort(d)
+        return AllocationProblem.from_checked(tuple(tasks), self.limits, previous_a, weight,
+                                              linear, self.preferred, d, A_arr)
+
+
 def problem_from_tasks(
     task_stack: Any,
     M: ArrayLike | None,
@@ -74,6 +251,8 @@ def problem_from_tasks(
 ) -> AllocationProblem:
     """Build the :class:`AllocationProblem` of a guidance task stack.
 
+    A one-off :class:`ProblemBuilder`; build many problems of one vehicle with a builder.
+
     Parameters
     ----------
     task_stack
@@ -92,90 +271,21 @@ def problem_from_tasks(
         As for :class:`AllocationProblem`.
     efficiency
         ``d`` (n,), for reporting, lost-thruster handling and ``effort="efficiency"``.
-    effort
-        ``"uniform"`` (weight 1), ``"efficiency"`` (weights from
-        :func:`~varact.allocation.efficiency_effort`) or an array of quadratic weights (n,).
-    effort_linear
-        With ``effort="efficiency"``: the scale of the L1 weight on the wasted part of a weak
-        thruster's force; otherwise the L1 weights themselves (scalar or (n,)).
-    effort_cap
-        Cap of the efficiency weights.
+    effort, effort_linear, effort_cap
+        As for :class:`ProblemBuilder`.
     """
     A_arr = as_finite_array("A", A, (None, None))
-    r, n = A_arr.shape
+    r = A_arr.shape[0]
     if M_inv is not None:
-        Minv = as_finite_array("M_inv", M_inv, (r, r))
+        M_inv = as_finite_array("M_inv", M_inv, (r, r))
     elif M is not None:
-        M_arr = as_finite_array("M", M, (r, r))
-        try:
-            Minv = np.linalg.inv(M_arr)
-        except np.linalg.LinAlgError:
-            raise ValidationError("M", "an invertible inertia matrix", M_arr) from None
-    else:
-        raise ValidationError("M", "the inertia matrix (or M_inv=...)", None)
-    n_vec = as_finite_array("bias", bias, (r,))
-    MinvA = Minv @ A_arr
-    Minv_n = Minv @ n_vec
-    tasks = []
-    for item in guidance_tasks(task_stack):
-        name = str(item.name)
-        S = as_finite_array(f"task {name!r}: S", item.S)
-        if S.ndim == 1:
-            S = S.reshape(1, -1)
-        if S.ndim != 2 or S.shape[1] != r:
-            raise ValidationError(
-                f"task {name!r}: S", f"an array of shape (k, {r})", f"shape {S.shape}"
-            )
-        target = as_finite_array(f"task {name!r}: target", item.target).reshape(-1)
-        if target.shape != (S.shape[0],):
-            raise ValidationError(
-                f"task {name!r}: target", f"shape ({S.shape[0]},)", f"shape {target.shape}"
-            )
-        tasks.append(
-            Task(
-                name,
-                S @ MinvA,
-                target + S @ Minv_n,
-                int(item.priority),
-                getattr(item, "weight", 1.0),
-            )
-        )
-    if isinstance(effort, str):
-        if effort == "uniform":
-            weight: Any = 1.0
-            linear: Any = effort_linear
-        elif effort == "efficiency":
-            if efficiency is None:
-                raise ValidationError(
-                    "efficiency",
-                    "the efficiencies d (n,)",
-                    None,
-                    "effort='efficiency' needs efficiency=...",
-                )
-            scale = as_finite_array("effort_linear", effort_linear)
-            if scale.ndim:
-                raise ValidationError("effort_linear", "a scalar with effort='efficiency'", scale)
-            weight, linear = efficiency_effort(efficiency, linear=float(scale), cap=effort_cap)
-        else:
-            raise ValidationError("effort", "'uniform', 'efficiency' or an array", effort)
-    else:
-        weight = effort
-        linear = effort_linear
-    return AllocationProblem(
-        tasks,
-        lower,
-        upper,
-        dead_zones=dead_zones,
-        previous=previous,
-        rate_limits=rate_limits,
-        dt=dt,
-        effort_weight=weight,
-        effort_linear=linear,
-        preferred=preferred,
-        efficiency=efficiency,
-        actuation=A_arr,
-        force_scale=force_scale,
-    )
+        M = as_finite_array("M", M, (r, r))
+    lower = as_finite_array("lower", lower, (A_arr.shape[1],), allow_inf=True)
+    builder = ProblemBuilder(lower, upper, M=M, M_inv=M_inv, dead_zones=dead_zones,
+                             rate_limits=rate_limits, dt=dt, effort=effort,
+                             effort_linear=effort_linear, effort_cap=effort_cap,
+                             preferred=preferred, force_scale=force_scale)
+    return builder.build(task_stack, bias, A_arr, previous, efficiency)
 
 
 def problem_from_vehicle(

@@ -99,6 +99,16 @@ def _no_rows(nx: int) -> Array:
     return empty
 
 
+_DIAGONALS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _diagonal(size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the diagonal of a (size x size) matrix (cached)."""
+    if size not in _DIAGONALS:
+        _DIAGONALS[size] = np.diag_indices(size)
+    return _DIAGONALS[size]
+
+
 def priority_row_factors(problem: AllocationProblem, gamma: float, levels=None) -> Array:
     """Return ``rho_r = weight_r * gamma^(L-1-j)`` for the rows of the chosen levels, else 0.
 
@@ -160,7 +170,7 @@ def build_qp(
     mu = effort * problem.h_ref
     Gw = Gs * row_factors[:, None]
     H = Gs.T @ Gw
-    H += mu * problem.E_x
+    H[_diagonal(H.shape[0])] += mu * problem.e_x
     nx = Gs.shape[1]
     g = Gw.T @ t
     if problem.has_preferred:

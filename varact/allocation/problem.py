@@ -26,7 +26,8 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from varact._validation import as_finite_array, as_finite_float
+from varact._validation import as_finite_array
+from varact.allocation.limits import ForceLimits, broadcast, nonnegative
 from varact.allocation.task import Task
 from varact.errors import ValidationError
 
@@ -93,16 +94,14 @@ class AllocationProblem:
     """
 
     __slots__ = (
-        "E_x",
         "G",
         "Gs",
         "c_x",
         "e_x",
         "fixed_forces",
-        "Gn",
+        "_normalised",
+        "_row_norms_squared",
         "free",
-        "held",
-        "tn",
         "has_dead_zones",
         "has_linear_effort",
         "has_preferred",
@@ -174,121 +173,129 @@ class AllocationProblem:
                 )
         if n < 1:
             raise ValidationError("tasks", "task matrices with at least one column", "0 columns")
-        self.n = n
-        self.tasks = task_list
-
-        lower_a = as_finite_array("lower", lower, (n,), allow_inf=True).copy()
-        upper_a = as_finite_array("upper", upper, (n,), allow_inf=True).copy()
-        bad = lower_a > upper_a
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise ValidationError(
-                f"lower[{i}]",
-                f"a value <= upper[{i}] = {upper_a[i]:g}",
-                float(lower_a[i]),
-                "Each force needs lower <= upper.",
-            )
-        if (lower_a == np.inf).any() or (upper_a == -np.inf).any():
-            raise ValidationError("lower/upper", "lower < inf and upper > -inf", (lower_a, upper_a))
-        self.lower = lower_a
-        self.upper = upper_a
-
-        self.dead_zones = _nonnegative("dead_zones", dead_zones, n, 0.0)
-        self.effort_weight = _broadcast("effort_weight", effort_weight, n)
-        if (self.effort_weight <= 0).any():
+        limits = ForceLimits.checked(n, lower, upper, dead_zones, rate_limits, dt, force_scale)
+        effort = broadcast("effort_weight", effort_weight, n)
+        if (effort <= 0).any():
             raise ValidationError(
                 "effort_weight",
                 "positive values (the effort regularises the problem)",
-                self.effort_weight,
+                effort,
             )
-        self.effort_linear = _nonnegative("effort_linear", effort_linear, n, 0.0)
-        self.preferred = (
-            np.zeros(n) if preferred is None else as_finite_array("preferred", preferred, (n,))
-        )
-        self.previous = (
+        linear = nonnegative("effort_linear", effort_linear, n, 0.0)
+        preferred_a = None if preferred is None else as_finite_array("preferred", preferred, (n,))
+        previous_a = (
             None if previous is None else as_finite_array("previous", previous, (n,)).copy()
         )
+        if limits.step is not None and previous_a is None:
+            raise ValidationError(
+                "previous",
+                "the previous command (N) because rate_limits are finite",
+                None,
+                "Pass previous=<last command>, or rate_limits=None on the first step.",
+            )
         if efficiency is None:
-            self.efficiency = None
+            eff = None
         else:
             eff = as_finite_array("efficiency", efficiency, (n,))
             if (eff < 0).any() or (eff > 1).any():
                 raise ValidationError("efficiency", "values in [0, 1]", eff)
-            self.efficiency = eff
-        if actuation is None:
-            self.actuation = None
-        else:
-            act = as_finite_array("actuation", actuation, (None, n))
-            self.actuation = act
-        if force_scale is None:
-            finite_lo = np.where(np.isfinite(lower_a), np.abs(lower_a), 0.0)
-            finite_hi = np.where(np.isfinite(upper_a), np.abs(upper_a), 0.0)
-            scale = np.maximum(finite_lo, finite_hi)
-            scale[scale <= 0] = 1.0
-            self.force_scale = scale
-        else:
-            scale = as_finite_array("force_scale", force_scale, (n,))
-            if (scale <= 0).any():
-                raise ValidationError("force_scale", "positive values (N)", scale)
-            self.force_scale = scale
+        act = None if actuation is None else as_finite_array("actuation", actuation, (None, n))
+        self._assemble(task_list, limits, previous_a, effort, linear, preferred_a, eff, act)
 
+    @classmethod
+    def from_checked(
+        cls,
+        tasks: tuple[Task, ...],
+        limits: ForceLimits,
+        previous: Array | None,
+        effort_weight: Array,
+        effort_linear: Array,
+        preferred: Array | None = None,
+        efficiency: Array | None = None,
+        actuation: Array | None = None,
+    ) -> AllocationProblem:
+        """Assemble a problem from parts that are already checked (no validation).
+
+        For builders that validate once and build many problems, like
+        :class:`~varact.allocation.ProblemBuilder`: ``tasks`` is a non-empty tuple of tasks with
+        ``limits.n`` columns, ``previous`` is given when ``limits.step`` is, the effort arrays
+        have shape (n,) with positive quadratic and non-negative linear weights, and
+        ``efficiency`` is in [0, 1]. Anything else gives undefined results.
+        """
+        problem = cls.__new__(cls)
+        problem._assemble(tasks, limits, previous, effort_weight, effort_linear, preferred,
+                          efficiency, actuation)
+        return problem
+
+    def _assemble(
+        self,
+        task_list: tuple[Task, ...],
+        limits: ForceLimits,
+        previous: Array | None,
+        effort_weight: Array,
+        effort_linear: Array,
+        preferred: Array | None,
+        efficiency: Array | None,
+        actuation: Array | None,
+    ) -> None:
+        n = limits.n
+        self.n = n
+        self.tasks = task_list
+        self.lower = limits.lower
+        self.upper = limits.upper
+        self.dead_zones = limits.dead_zones
+        self.rate_limits = limits.rate_limits
+        self.dt = limits.dt
+        self.force_scale = limits.force_scale
+        self.effort_weight = effort_weight
+        self.effort_linear = effort_linear
+        self.preferred = np.zeros(n) if preferred is None else preferred
+        self.previous = previous
+        self.efficiency = efficiency
+        self.actuation = actuation
         notes: list[str] = []
         # rate limits -> effective bounds
-        lo = lower_a.copy()
-        hi = upper_a.copy()
-        if rate_limits is None:
-            self.rate_limits = np.full(n, np.inf)
-            self.dt = None if dt is None else _positive_dt(dt)
+        if limits.step is not None:
+            window_lo = previous - limits.step
+            window_hi = previous + limits.step
+            self.lo = np.minimum(np.maximum(window_lo, limits.lower), limits.upper)
+            self.hi = np.minimum(np.maximum(window_hi, limits.lower), limits.upper)
+            conflict = (window_hi < limits.lower) | (window_lo > limits.upper)
+            if conflict.any():
+                notes.append(
+                    "rate limit conflicts with the bounds for force(s) "
+                    f"{np.flatnonzero(conflict).tolist()}: the bounds win"
+                )
         else:
-            rates = as_finite_array("rate_limits", rate_limits, (n,), allow_inf=True)
-            if (rates <= 0).any():
-                raise ValidationError("rate_limits", "values > 0 (N/s; inf = no limit)", rates)
-            self.rate_limits = rates
-            finite = np.isfinite(rates)
-            if finite.any():
-                if dt is None:
-                    raise ValidationError(
-                        "dt", "the control step (s) because rate_limits are finite", None
-                    )
-                self.dt = _positive_dt(dt)
-                if self.previous is None:
-                    raise ValidationError(
-                        "previous",
-                        "the previous command (N) because rate_limits are finite",
-                        None,
-                        "Pass previous=<last command>, or rate_limits=None on the first step.",
-                    )
-                step = np.where(finite, rates * self.dt, np.inf)
-                window_lo = self.previous - step
-                window_hi = self.previous + step
-                lo = np.clip(window_lo, lower_a, upper_a)
-                hi = np.clip(window_hi, lower_a, upper_a)
-                conflict = (window_hi < lower_a) | (window_lo > upper_a)
-                if conflict.any():
-                    notes.append(
-                        "rate limit conflicts with the bounds for force(s) "
-                        f"{np.flatnonzero(conflict).tolist()}: the bounds win"
-                    )
-            else:
-                self.dt = None if dt is None else _positive_dt(dt)
-        self.lo = lo
-        self.hi = hi
+            self.lo = limits.lower
+            self.hi = limits.upper
 
         # tasks stacked by priority (stable)
-        order = sorted(range(len(task_list)), key=lambda i: task_list[i].priority)
-        ordered = [task_list[i] for i in order]
-        self.levels = tuple(sorted({t.priority for t in task_list}))
+        if len(task_list) == 1:
+            ordered = list(task_list)
+        else:
+            ordered = sorted(task_list, key=lambda task: task.priority)
         self.G = np.vstack([t.G for t in ordered])
         self.target = np.concatenate([t.target for t in ordered])
         self.row_weights = np.concatenate([t.weights for t in ordered])
-        row_levels = np.concatenate(
-            [np.full(t.n_rows, self.levels.index(t.priority)) for t in ordered]
-        )
-        self.row_levels = row_levels
-        bounds = np.searchsorted(row_levels, np.arange(len(self.levels) + 1))
-        self.level_rows = tuple(
-            slice(int(bounds[j]), int(bounds[j + 1])) for j in range(len(self.levels))
-        )
+        levels: list[int] = []
+        level_rows: list[slice] = []
+        level_index: list[int] = []
+        row_counts: list[int] = []
+        start = row = 0
+        for task in ordered:
+            if not levels or task.priority != levels[-1]:
+                if levels:
+                    level_rows.append(slice(start, row))
+                levels.append(task.priority)
+                start = row
+            level_index.append(len(levels) - 1)
+            row_counts.append(task.n_rows)
+            row += task.n_rows
+        level_rows.append(slice(start, row))
+        self.levels = tuple(levels)
+        self.level_rows = tuple(level_rows)
+        self.row_levels = np.repeat(level_index, row_counts)
 
         if self.efficiency is not None:
             self.lost = self.efficiency == 0.0
@@ -304,38 +311,80 @@ class AllocationProblem:
         0 unless the rate-limit window excludes it); the remaining ones are scaled,
         ``x = f / force_scale``, so that every variable is O(1).
         """
-        free = np.flatnonzero(~self.lost)
-        self.free = free
-        fixed = np.zeros(self.n)
         lost = self.lost
-        for i in np.flatnonzero(lost):
-            fixed[i] = _nearest_to_zero(self.lo[i], self.hi[i], self.dead_zones[i])
+        any_lost = bool(lost.any())
+        if any_lost:
+            free = np.flatnonzero(~lost)
+            fixed = np.zeros(self.n)
+            for i in np.flatnonzero(lost):
+                fixed[i] = _nearest_to_zero(self.lo[i], self.hi[i], self.dead_zones[i])
+            s = self.force_scale[free]
+            self.Gs = self.G[:, free] * s
+            self.lo_x = self.lo[free] / s
+            self.hi_x = self.hi[free] / s
+            self.xp = self.preferred[free] / s
+            self.e_x = self.effort_weight[free]
+            self.c_x = self.effort_linear[free]
+            free_dead_zones = self.dead_zones[free]
+        else:
+            free = _ALL.get(self.n)
+            if free is None:
+                free = _ALL[self.n] = np.arange(self.n)
+                free.setflags(write=False)
+            fixed = _ZEROS.get(self.n)
+            if fixed is None:
+                fixed = _ZEROS[self.n] = np.zeros(self.n)
+                fixed.setflags(write=False)
+            s = self.force_scale
+            self.Gs = self.G * s
+            self.lo_x = self.lo / s
+            self.hi_x = self.hi / s
+            self.xp = self.preferred / s
+            self.e_x = self.effort_weight
+            self.c_x = self.effort_linear
+            free_dead_zones = self.dead_zones
+        self.free = free
         self.fixed_forces = fixed
-        s = self.force_scale[free]
         self.scale_x = s
-        self.Gs = self.G[:, free] * s
-        self.lo_x = self.lo[free] / s
-        self.hi_x = self.hi[free] / s
-        self.xp = self.preferred[free] / s
-        self.e_x = self.effort_weight[free]
-        self.E_x = np.diag(self.e_x)
-        self.c_x = self.effort_linear[free]
-        diag = (self.row_weights @ (self.Gs * self.Gs)) if free.size else np.zeros(0)
-        h_ref = float(diag.mean()) if diag.size else 0.0
+        Gs2 = self.Gs * self.Gs
+        h_ref = float(self.row_weights @ Gs2.sum(axis=1)) / free.size if free.size else 0.0
         self.h_ref = h_ref if h_ref > 0 else 1.0
-        # rows normalised for equality bands; a row with a negligible norm cannot be held
-        norms = np.sqrt((self.Gs * self.Gs).sum(axis=1))
-        top = float(norms.max()) if norms.size else 0.0
-        self.held = norms > 1e-12 * top if top > 0 else np.zeros(norms.shape, dtype=bool)
-        safe = np.where(self.held, norms, 1.0)
-        self.Gn = self.Gs / safe[:, None]
-        self.tn = self.target / safe
+        self._normalised = None
+        self._row_norms_squared = Gs2.sum(axis=1)
         #: True when some force that is not lost has a dead zone > 0.
-        self.has_dead_zones = bool(((self.dead_zones > 0) & ~self.lost).any())
+        self.has_dead_zones = bool((free_dead_zones > 0).any())
         #: True when some free force has an L1 effort weight > 0.
         self.has_linear_effort = bool(self.c_x.any())
         #: True when some preferred force is non-zero.
         self.has_preferred = bool(self.xp.any())
+
+    def _normalise(self) -> tuple[Array, Array, Array]:
+        """Rows normalised for equality bands (``held``, ``Gn``, ``tn``), computed on demand.
+
+        A row with a negligible norm (every force able to move it is lost) cannot be held.
+        """
+        if self._normalised is None:
+            norms = np.sqrt(self._row_norms_squared)
+            top = float(norms.max()) if norms.size else 0.0
+            held = norms > 1e-12 * top if top > 0 else np.zeros(norms.shape, dtype=bool)
+            safe = np.where(held, norms, 1.0)
+            self._normalised = (held, self.Gs / safe[:, None], self.target / safe)
+        return self._normalised
+
+    @property
+    def held(self) -> NDArray[np.bool_]:
+        """Rows whose norm is not negligible (they can be held as equalities)."""
+        return self._normalise()[0]
+
+    @property
+    def Gn(self) -> Array:
+        """Scaled task rows normalised to unit norm (rows that cannot be held: unchanged)."""
+        return self._normalise()[1]
+
+    @property
+    def tn(self) -> Array:
+        """Targets of :attr:`Gn`."""
+        return self._normalise()[2]
 
     def forces_from_scaled(self, x: Array) -> Array:
         """Map reduced scaled variables ``x`` back to the full force vector (N)."""
@@ -388,6 +437,11 @@ class AllocationProblem:
         return f"AllocationProblem(n={self.n}, tasks=[{names}])"
 
 
+#: shared index and zero arrays per size (read-only)
+_ALL: dict[int, NDArray[np.intp]] = {}
+_ZEROS: dict[int, Array] = {}
+
+
 def _nearest_to_zero(lo: float, hi: float, zone: float) -> float:
     """The admissible value of ``[lo, hi]`` (dead zone ``zone``) nearest to 0."""
     value = min(max(0.0, lo), hi)
@@ -397,26 +451,3 @@ def _nearest_to_zero(lo: float, hi: float, zone: float) -> float:
     return edge if lo <= edge <= hi else value  # no admissible value: the window wins
 
 
-def _broadcast(name: str, value: float | ArrayLike, n: int) -> Array:
-    array = as_finite_array(name, value)
-    if array.ndim == 0:
-        return np.full(n, float(array))
-    if array.shape != (n,):
-        raise ValidationError(name, f"a scalar or an array of shape ({n},)", f"shape {array.shape}")
-    return array.astype(float, copy=True)
-
-
-def _nonnegative(name: str, value: float | ArrayLike | None, n: int, default: float) -> Array:
-    if value is None:
-        return np.full(n, default)
-    array = _broadcast(name, value, n)
-    if (array < 0).any():
-        raise ValidationError(name, "values >= 0", array)
-    return array
-
-
-def _positive_dt(dt: float) -> float:
-    value = as_finite_float("dt", dt)
-    if value <= 0:
-        raise ValidationError("dt", "a control step > 0 (s)", dt)
-    return value

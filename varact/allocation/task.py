@@ -103,6 +103,23 @@ class Task:
         object.__setattr__(self, "weight", weight)
         object.__setattr__(self, "weights", weights)
 
+    @classmethod
+    def from_checked(cls, name: str, G: NDArray[np.float64], target: NDArray[np.float64],
+                     priority: int, weights: NDArray[np.float64]) -> Task:
+        """Build a task from parts already checked (no validation; used by builders).
+
+        ``G`` is a finite float (k, n) array, ``target`` a finite (k,) array, ``priority`` an
+        int >= 1 and ``weights`` a positive (k,) array; they are stored as given.
+        """
+        task = object.__new__(cls)
+        object.__setattr__(task, "name", name)
+        object.__setattr__(task, "G", G)
+        object.__setattr__(task, "target", target)
+        object.__setattr__(task, "priority", priority)
+        object.__setattr__(task, "weight", weights)
+        object.__setattr__(task, "weights", weights)
+        return task
+
     @property
     def n_rows(self) -> int:
         """Number of rows ``k``."""

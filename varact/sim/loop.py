@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact import allocation as _allocation
 from varact._validation import as_finite_array, check_positive
-from varact.allocation import Allocator, Status, problem_from_tasks
+from varact.allocation import Allocator, ProblemBuilder, Status
 from varact.errors import ValidationError
 from varact.guidance import LawC, LawCPrime, PathFollower, wrap_angle
 from varact.plant import Vehicle, VehicleEfficiency, check_efficiency
@@ -215,11 +215,14 @@ def simulate(
     recorder = _Recorder(steps, vehicle)
     lower, upper = vehicle.lower, vehicle.upper
     bias = vehicle.dynamics.bias
-    M_inv = vehicle.dynamics.M_inv
     geometry = vehicle.geometry
     previous_command = np.zeros(n)
     previous_thrust = np.zeros(n)
     rate_limits = vehicle.rate_limits if np.isfinite(vehicle.rate_limits).any() else None
+    builder = ProblemBuilder(lower, upper, M_inv=vehicle.dynamics.M_inv,
+                             dead_zones=vehicle.dead_zones, rate_limits=rate_limits,
+                             dt=dt if rate_limits is not None else None, effort=effort,
+                             effort_linear=effort_linear)
     last_mode = None
     in_fallback = False
     end_reported = False
@@ -240,11 +243,7 @@ def simulate(
             last_mode = mode
         started = _time.perf_counter()
         if len(stack):
-            problem = problem_from_tasks(
-                stack, None, bias(state), A, lower, upper, M_inv=M_inv,
-                dead_zones=vehicle.dead_zones, previous=previous_command,
-                rate_limits=rate_limits, dt=dt if rate_limits is not None else None,
-                efficiency=d_est, effort=effort, effort_linear=effort_linear)
+            problem = builder.build(stack, bias(state), A, previous_command, d_est)
             result = allocator_object.allocate(problem)
             command, status = result.forces, result.status
             failed = status == Status.FALLBACK
