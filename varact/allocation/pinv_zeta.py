@@ -87,11 +87,23 @@ class PinvZeta(Allocator):
         if not 0 < tol < 1:
             raise ValidationError("rank_tol", "a relative tolerance in (0, 1)", rank_tol)
         self.rank_tol = tol
+        self._rank_of: tuple[bytes, int] | None = None
+
+    def reset(self) -> None:  # noqa: D102
+        super().reset()
+        self._rank_of = None
+
+    def _rank(self, matrix: np.ndarray) -> int:
+        """Numerical rank of ``matrix``, reused while it does not change (A between faults)."""
+        key = matrix.tobytes() + bytes(str(matrix.shape), "ascii")
+        if self._rank_of is None or self._rank_of[0] != key:
+            self._rank_of = (key, numerical_rank(matrix, self.rank_tol))
+        return self._rank_of[1]
 
     def solve(self, problem: AllocationProblem) -> AllocationResult:  # noqa: D102
         start = perf_counter()
         matrix = problem.actuation if problem.actuation is not None else problem.G
-        rank = numerical_rank(matrix, self.rank_tol)
+        rank = self._rank(matrix)
         k, kept = zeta_rows(problem, rank)
         if k:
             forces = _pinv_solve(problem.G[:k], problem.target[:k])
