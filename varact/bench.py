@@ -328,6 +328,10 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-build", action="store_true", help="skip the with-build timings")
     parser.add_argument("--quick", action="store_true", help="m=3 n=4 only, 200 calls")
     parser.add_argument("--output", default=None, help="also write the table to this file")
+    parser.add_argument("--closed-loop", action="store_true",
+                        help="also time 60 s of crab3 at 100 Hz in closed loop per allocator")
+    parser.add_argument("--closed-loop-only", action="store_true",
+                        help="only the closed-loop timing")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -341,6 +345,8 @@ def run(args: argparse.Namespace) -> int:
     if args.quick:
         selected = cases(((3, 4),))
         repeat = min(repeat, 200)
+    if args.closed_loop_only:
+        return _closed_loop(args)
     rows = benchmark(
         chosen,
         solvers=args.solvers,
@@ -353,8 +359,21 @@ def run(args: argparse.Namespace) -> int:
     table = format_table(rows)
     print(table)
     if args.output:
-        with open(args.output, "w", encoding="utf-8") as handle:
-            handle.write(table + "\n")
+        from varact.sim.output import write_text
+
+        write_text(args.output, table + "\n")
+    if args.closed_loop:
+        return _closed_loop(args)
+    return 0
+
+
+def _closed_loop(args: argparse.Namespace) -> int:
+    """The closed-loop wall-time table (see :mod:`varact.sim.benchmark`)."""
+    from varact.sim.benchmark import closed_loop_benchmark, format_closed_loop
+
+    names = args.allocators or ["pinv-zeta", "qp", "hqp", "wls"]
+    print("\nclosed loop: 60 s of crab3 at 100 Hz (T1 lost at 20 s), 3 runs each")
+    print(format_closed_loop(closed_loop_benchmark(names)))
     return 0
 
 
