@@ -13,12 +13,13 @@ from __future__ import annotations
 from abc import abstractmethod
 from dataclasses import dataclass
 from time import perf_counter
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from varact._validation import as_finite_float
-from varact.allocation.backends import BackendSolution, QuadprogBackend
+from varact.allocation.backends import BackendSolution, QuadprogBackend, make_backend
 from varact.allocation.base import Allocator
 from varact.allocation.deadzone import branch_and_bound
 from varact.allocation.fallback import fallback_forces
@@ -258,3 +259,34 @@ class ConstrainedAllocator(Allocator):
             notes=tuple(notes),
             info=info,
         )
+
+
+class BackendAllocator(ConstrainedAllocator):
+    """A constrained allocator that solves its QPs with one persistent backend (``qp``, ``hqp``).
+
+    Parameters
+    ----------
+    solver
+        Backend name (see :func:`varact.allocation.backends.available_backends`).
+    solver_options
+        Settings passed to the backend.
+    effort, dead_zones, max_nodes
+        As for :class:`ConstrainedAllocator`.
+    """
+
+    def __init__(self, solver: str, solver_options: dict[str, Any] | None = None, *,
+                 effort: float = 1e-3, dead_zones: str = "exact", max_nodes: int = 256):
+        super().__init__(effort=effort, dead_zones=dead_zones, max_nodes=max_nodes)
+        self._solver_options = dict(solver_options or {})
+        self.backend = make_backend(solver, **self._solver_options)
+        self.solver_name = self.backend.name
+
+    def reset(self) -> None:
+        """Drop the persistent solver objects (warm starts) and start afresh."""
+        self.backend = make_backend(self.solver_name, **self._solver_options)
+
+    def _run(self, qp: QPData):
+        return self.run_backend(self.backend, qp)
+
+    def _stage_run(self):
+        return self.stage_runner(self.backend)

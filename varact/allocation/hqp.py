@@ -20,8 +20,7 @@ from typing import Any
 import numpy as np
 
 from varact._validation import as_finite_float
-from varact.allocation.backends import make_backend
-from varact.allocation.constrained import ConstrainedAllocator, ConvexSolution, SolveFailed
+from varact.allocation.constrained import BackendAllocator, ConvexSolution, SolveFailed
 from varact.allocation.formulation import QPData, build_qp, objective_value
 from varact.allocation.problem import AllocationProblem
 from varact.allocation.staged import solve_staged
@@ -29,7 +28,7 @@ from varact.allocation.staged import solve_staged
 __all__ = ["HierarchicalQP"]
 
 
-class HierarchicalQP(ConstrainedAllocator):
+class HierarchicalQP(BackendAllocator):
     """Strict-priority allocator (``hqp``).
 
     Parameters
@@ -61,23 +60,10 @@ class HierarchicalQP(ConstrainedAllocator):
         reg: float = 1e-8,
         solver_options: dict[str, Any] | None = None,
     ) -> None:
-        super().__init__(effort=effort, dead_zones=dead_zones, max_nodes=max_nodes)
+        super().__init__(solver, solver_options, effort=effort, dead_zones=dead_zones,
+                         max_nodes=max_nodes)
         self.band = as_finite_float("band", band)
         self.reg = as_finite_float("reg", reg)
-        self._solver_options = dict(solver_options or {})
-        self.backend = make_backend(solver, **self._solver_options)
-        self.solver_name = self.backend.name
-
-    def reset(self) -> None:
-        """Drop the persistent solver objects (warm starts) and start afresh."""
-        self.backend = make_backend(self.solver_name, **self._solver_options)
-
-    def _run(self, qp: QPData):
-        return self.run_backend(self.backend, qp)
-
-    def _stage_run(self):
-        return self.stage_runner(self.backend)
-
     def build(self, problem: AllocationProblem) -> QPData:
         """Return the optimistic QP: every level as an equality band, minimise the effort."""
         rows = np.flatnonzero(problem.held)

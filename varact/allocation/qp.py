@@ -24,8 +24,7 @@ from typing import Any
 import numpy as np
 
 from varact._validation import as_finite_float
-from varact.allocation.backends import make_backend
-from varact.allocation.constrained import ConstrainedAllocator, ConvexSolution, SolveFailed
+from varact.allocation.constrained import BackendAllocator, ConvexSolution, SolveFailed
 from varact.allocation.formulation import (
     QPData,
     build_qp,
@@ -39,7 +38,7 @@ from varact.errors import ValidationError
 __all__ = ["PrioritisedQP"]
 
 
-class PrioritisedQP(ConstrainedAllocator):
+class PrioritisedQP(BackendAllocator):
     """Prioritised weighted QP allocator (``qp``).
 
     Parameters
@@ -74,7 +73,8 @@ class PrioritisedQP(ConstrainedAllocator):
         band: float = 1e-8,
         solver_options: dict[str, Any] | None = None,
     ) -> None:
-        super().__init__(effort=effort, dead_zones=dead_zones, max_nodes=max_nodes)
+        super().__init__(solver, solver_options, effort=effort, dead_zones=dead_zones,
+                         max_nodes=max_nodes)
         value = as_finite_float("gamma", gamma)
         if value < 1:
             raise ValidationError("gamma", "a weight ratio >= 1", gamma)
@@ -83,20 +83,6 @@ class PrioritisedQP(ConstrainedAllocator):
             raise ValidationError("path", "'weighted' or 'hard'", path)
         self.path = path
         self.band = as_finite_float("band", band)
-        self._solver_options = dict(solver_options or {})
-        self.backend = make_backend(solver, **self._solver_options)
-        self.solver_name = self.backend.name
-
-    def reset(self) -> None:
-        """Drop the persistent solver objects (warm starts) and start afresh."""
-        self.backend = make_backend(self.solver_name, **self._solver_options)
-
-    def _run(self, qp: QPData):
-        return self.run_backend(self.backend, qp)
-
-    def _stage_run(self):
-        return self.stage_runner(self.backend)
-
     def factors(self, problem: AllocationProblem) -> np.ndarray:
         """Row factors of the weighted objective (0 on priority-1 rows when ``path="hard"``)."""
         cached = self._factors
