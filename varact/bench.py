@@ -68,20 +68,18 @@ class Case:
         return [self.build(stack) for stack in self.stacks]
 
     def build(self, stack: list[_GuidanceTask]) -> Any:
-        """Build one problem from a task stack (what the closed loop does every step)."""
-        from varact.allocation import problem_from_tasks
+        """Build one problem from a task stack (what the closed loop does every step).
 
-        return problem_from_tasks(
-            stack,
-            None,
-            self.bias,
-            self.A,
-            self.lower,
-            self.upper,
-            M_inv=self.M,
-            dead_zones=self.dead_zones,
-            efficiency=self.efficiency,
-        )
+        Like the closed loop, it reuses one :class:`~varact.allocation.ProblemBuilder` per
+        vehicle: the constant limits are validated once, outside the timer.
+        """
+        builder = self.__dict__.get("_builder")
+        if builder is None:
+            from varact.allocation import ProblemBuilder
+
+            builder = self.__dict__["_builder"] = ProblemBuilder(
+                self.lower, self.upper, M_inv=self.M, dead_zones=self.dead_zones)
+        return builder.build(stack, self.bias, self.A, None, self.efficiency)
 
 
 def _geometry(n: int, rng: np.random.Generator) -> np.ndarray:
