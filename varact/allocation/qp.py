@@ -10,6 +10,13 @@ priority-1 tasks are equalities when attainable, and otherwise the closest attai
 (:mod:`varact.allocation.staged`). The effort (``effort > 0``) makes the solution unique and
 continuous in the data.
 
+Weighted mode trades: when the only thrusters able to do a task are weak and the effort knows
+it (``effort="efficiency"`` in :func:`~varact.allocation.problem_from_tasks`, weight
+``1 / d^2``), the effort's share of a weak thruster's cost grows like ``1 / d^4`` against its
+task contribution, and the QP may deliver less of a task the limits would allow (e.g. 110 of
+150 kN of sway with every tunnel thruster at d = 0.25, notebook 08). When the path task must be
+held whatever it costs, use ``path="hard"`` or the strict-priority ``hqp``.
+
 Backends: ``solver="daqp"`` (default, a persistent ``daqp.Model`` updated between steps, warm-
 started from the previous active set), ``"quadprog"``, ``"proxsuite"`` (a persistent dense
 ProxQP object), or any solver installed for qpsolvers (``"osqp"``, ``"clarabel"``, ...), see
