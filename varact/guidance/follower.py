@@ -211,15 +211,18 @@ class PathFollower:
         errors = self.target.errors(state, self.s)
         return TaskStack((), "none", errors, False, {"reason": reason})
 
-    def advance(self, state: ArrayLike, dt: float) -> bool:
+    def advance(self, state: ArrayLike, dt: float, s_dot: float | None = None) -> bool:
         """Move the target one control step ``dt`` [s] (explicit Euler at ``state``).
+
+        ``s_dot``: the target speed already computed at ``(state, s)`` (e.g.
+        ``stack.errors.s_dot`` of this step's tasks), to avoid evaluating the errors twice.
 
         Returns whether the target is at the end of an open path (what happens then is the
         target's ``end`` behaviour: the next task stack says ``finished`` for ``"stop"``).
         """
         if self.s is None:
             self.reset(state)
-        self.s, reached = self.target.advance(state, self.s, dt)
+        self.s, reached = self.target.advance(state, self.s, dt, s_dot)
         return reached
 
     def __repr__(self) -> str:

@@ -134,8 +134,12 @@ class VirtualTarget:
         """Return the target speed ``s_dot`` [m/s] (clamped at the ends of an open path)."""
         return self.errors(state, s).s_dot
 
-    def advance(self, state: ArrayLike, s: float, dt: float) -> tuple[float, bool]:
+    def advance(self, state: ArrayLike, s: float, dt: float,
+                s_dot: float | None = None) -> tuple[float, bool]:
         """Move the target one step ``dt`` [s] (explicit Euler with the current state).
+
+        ``s_dot`` is the target speed at ``(state, s)`` when the caller already has it (the
+        :class:`PathErrors` of the same step); otherwise it is computed.
 
         Returns
         -------
@@ -150,7 +154,8 @@ class VirtualTarget:
         """
         step = check_positive("dt", dt)
         s = as_finite_float("s", s)
-        new = s + self.rate(state, s) * step
+        rate = self.rate(state, s) if s_dot is None else as_finite_float("s_dot", s_dot)
+        new = s + rate * step
         if self.path.closed:
             return new, False
         length = self.path.length

@@ -273,7 +273,8 @@ def simulate(
                           state, dt, method=method, substeps=substeps)
         previous_command = command
         previous_thrust = thrust
-        if follower.advance(state_before, dt) and target.end == "hold" and not end_reported:
+        if follower.advance(state_before, dt, stack.errors.s_dot) and target.end == "hold" \
+                and not end_reported:
             events.append(SimEvent(t + dt, "path-end", "the target reached the end of the "
                                    "path and holds there", {}))
             end_reported = True

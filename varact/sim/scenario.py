@@ -249,8 +249,8 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
             head.error("integration_step", f"a divisor of the control period "
                        f"{1.0 / control_rate:g} s", integration_step)
     head.finish()
-    with top.table("vehicle").building():
-        vehicle_table = top.table("vehicle")
+    vehicle_table = top.table("vehicle")
+    with vehicle_table.building():
         vehicle = build_vehicle(vehicle_table)
     efficiency_tables = top.tables("efficiency", [])
     vehicle = vehicle.with_efficiency(build_efficiency(efficiency_tables, vehicle))
@@ -271,7 +271,6 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     )
     metrics_table.finish()
     expect = dict(top.table("expect", {}).data)
-    top.raw("expect", None)
     top.finish()
     scenario = Scenario(name, description, vehicle, guidance_options, allocator, options,
                         compare, estimate, initial_state, initial_s, duration, control_rate,
