@@ -1,19 +1,19 @@
-"""The closed loop: guidance -> allocation -> actuators -> plant, at a fixed control rate.
+"""The closed loop: controller -> actuators -> plant -> recorder, at a fixed control rate.
 
-Each control step (period ``dt = 1 / control_rate``) the controller reads the state, evaluates
+Each control step (period ``dt = 1 / control_rate``) the :class:`~varact.control.Controller`
+reads the state and the efficiencies it *believes* (the true ones, or an estimate), evaluates
 the guidance (the law the current actuation allows), builds the allocation problem from the
-plant's ``M``, bias and ``A`` with the efficiencies it *believes* (the true ones, or an
-estimate), allocates, and holds the command (zero-order hold). The actuator model (saturation,
-dead zone, rate limit) turns the command into thrust, and the plant integrates with the *true*
-efficiencies over the step (RK4 by default, ``substeps`` finer steps if asked). The virtual
-target's arc length ``s`` is a controller state, advanced once per step.
+plant's ``M``, bias and ``A``, allocates, and the command is held (zero-order hold). The
+actuator model (saturation, dead zone, rate limit) turns the command into thrust, and the plant
+integrates with the *true* efficiencies over the step (RK4 by default, ``substeps`` finer steps
+if asked). The virtual target's arc length ``s`` is a controller state, advanced once per step.
+:func:`simulate` is only this loop and the recorder; everything a control step does is in the
+controller, which a user's own loop can call the same way.
 """
 
 from __future__ import annotations
 
-import math
 import sys
-import time as _time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any
@@ -22,11 +22,11 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
-from varact import allocation as _allocation
 from varact._validation import as_finite_array, check_positive
-from varact.allocation import Allocator, ProblemBuilder, Status
+from varact.allocation import Allocator
+from varact.control import Controller, ControlOutput
 from varact.errors import ValidationError
-from varact.guidance import LawC, LawCPrime, PathFollower, wrap_angle
+from varact.guidance import wrap_angle
 from varact.plant import Vehicle, VehicleEfficiency, check_efficiency
 from varact.plant.integrators import integrate
 from varact.sim import columns as col
@@ -36,29 +36,6 @@ from varact.sim.result import SimEvent, SimulationResult
 __all__ = ["simulate"]
 
 EfficiencyLike = VehicleEfficiency | Mapping | Sequence | Callable | None
-
-
-def _as_follower(law: Any, path: Any, vehicle: Vehicle) -> PathFollower:
-    if isinstance(law, PathFollower):
-        return law
-    if isinstance(law, (LawC, LawCPrime)):
-        return PathFollower.with_law(law, vehicle.dynamics)
-    if isinstance(law, str):
-        if path is None:
-            raise ValidationError("path", "a path when the law is given by name", None)
-        return PathFollower(path, vehicle.dynamics, law=law)
-    raise ValidationError("law", "'auto', 'C', \"C'\", a PathFollower, LawC or LawCPrime", law)
-
-
-def _as_allocator(allocator: Any, options: Mapping[str, Any] | None) -> Allocator:
-    if isinstance(allocator, str):
-        return _allocation.get(allocator, **dict(options or {}))
-    if options:
-        raise ValidationError("allocator_options", "no options with an allocator object",
-                              options)
-    if not isinstance(allocator, Allocator):
-        raise ValidationError("allocator", "a registered name or a varact Allocator", allocator)
-    return allocator
 
 
 def _estimate_function(estimate: EfficiencyLike, vehicle: Vehicle):
@@ -77,24 +54,6 @@ def _estimate_function(estimate: EfficiencyLike, vehicle: Vehicle):
         raise ValidationError("estimated_efficiency", f"{vehicle.n_thrusters} thrusters",
                               schedule.n)
     return schedule
-
-
-def _check_dead_zones_reachable(vehicle: Vehicle, dt: float) -> None:
-    """Refuse a thruster whose dead zone cannot be crossed from 0 within one control step.
-
-    From zero thrust, a command must reach ``dead_zone`` in one step to produce anything; with
-    ``rate_limit * dt < dead_zone`` no admissible command does, and the thruster stays off for
-    the whole run without any allocator being at fault.
-    """
-    reach = vehicle.rate_limits * dt
-    blocked = (vehicle.dead_zones > 0) & (reach < vehicle.dead_zones)
-    if blocked.any():
-        i = int(np.flatnonzero(blocked)[0])
-        raise ValidationError(
-            f"thrusters[{i}] ({vehicle.thruster_names[i]}).dead_zone",
-            f"a dead zone <= rate_limit * dt = {reach[i]:g} N (the most a command can change "
-            f"in one control step of {dt:g} s)", float(vehicle.dead_zones[i]),
-            "Raise the rate limit or lower the control rate, or the thruster can never start.")
 
 
 def _progress(total: int, enabled: bool | None):
@@ -183,13 +142,11 @@ def simulate(
         raise ValidationError("vehicle", "a varact.plant.Vehicle", vehicle)
     if efficiency is not None:
         vehicle = vehicle.with_efficiency(efficiency)
-    follower = _as_follower(law, path, vehicle)
-    target = follower.target
-    allocator_object = _as_allocator(allocator, allocator_options)
     estimate = _estimate_function(estimated_efficiency, vehicle)
     duration = check_positive("duration", duration)
     control_rate = check_positive("control_rate", control_rate)
     dt = 1.0 / control_rate
+    steps = _step_count(duration, dt)
     substeps = 1
     if integration_step is not None:
         h = check_positive("integration_step", integration_step)
@@ -197,94 +154,87 @@ def simulate(
         if substeps < 1 or abs(substeps * h - dt) > 1e-9 * dt:
             raise ValidationError("integration_step",
                                   f"a divisor of the control period {dt:g} s", h)
-    _check_dead_zones_reachable(vehicle, dt)
+    controller = Controller(vehicle, path, allocator, law=law,
+                            allocator_options=allocator_options, control_rate=control_rate,
+                            effort=effort, effort_linear=effort_linear)
     state = vehicle.check_state(initial_state, "initial_state")
-    follower.reset(state, None if initial_s is None else float(
+    controller.reset(state, None if initial_s is None else float(
         as_finite_array("initial_s", initial_s, ())))
     options = metric_options or MetricOptions()
-    steps = max(1, round(duration / dt))
-    n = vehicle.n_thrusters
-    if hasattr(allocator_object, "reset"):
-        allocator_object.reset()
+    return _run(controller, vehicle, state, estimate, steps, dt, method, substeps, options,
+                duration, _progress(steps, progress), label)
 
+
+def _step_count(duration: float, dt: float) -> int:
+    """The number of control steps of a run (refusing a period longer than the run)."""
+    if dt > duration * (1.0 + 1e-9):
+        raise ValidationError(
+            "control_rate", f"at least 1 / duration = {1.0 / duration:g} Hz (one control step "
+            f"of {dt:g} s would overrun the {duration:g} s run)", 1.0 / dt,
+            "Raise the control rate or lengthen the run.")
+    return max(1, round(duration / dt))
+
+
+def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], estimate,
+         steps: int, dt: float, method: str, substeps: int, options: MetricOptions,
+         duration: float, bar, label: str) -> SimulationResult:
+    """The loop: controller step, actuator, integrator, recorder; then the metrics."""
     events: list[SimEvent] = [
         SimEvent(e.time, "fault", e.description,
                  {"thruster": e.thruster, "type": e.kind, "value": e.value})
         for e in vehicle.efficiency.events() if 0.0 <= e.time <= duration
     ]
     recorder = _Recorder(steps, vehicle)
-    lower, upper = vehicle.lower, vehicle.upper
-    bias = vehicle.dynamics.bias
-    geometry = vehicle.geometry
-    previous_command = np.zeros(n)
-    previous_thrust = np.zeros(n)
-    rate_limits = vehicle.rate_limits if np.isfinite(vehicle.rate_limits).any() else None
-    builder = ProblemBuilder(lower, upper, M_inv=vehicle.dynamics.M_inv,
-                             dead_zones=vehicle.dead_zones, rate_limits=rate_limits,
-                             dt=dt if rate_limits is not None else None, effort=effort,
-                             effort_linear=effort_linear)
-    last_mode = None
-    in_fallback = False
+    previous_thrust = np.zeros(vehicle.n_thrusters)
+    efficiency = vehicle.efficiency
+    derivative = vehicle.derivative
+    apply = vehicle.actuator.apply_checked
+    bound = options.divergence_bound
     end_reported = False
-    bar = _progress(steps, progress)
+    in_fallback = False
     stop_reason = ""
     for k in range(steps):
         t = k * dt
-        d_true = vehicle.efficiency(t, state)
+        d_true = efficiency(t, state)
         d_est = d_true if estimate is None else estimate(t, state)
-        A = geometry * d_est
-        stack = follower.tasks(t, state, A, lower, upper)
-        mode = follower.mode
-        if mode != last_mode:
+        out = controller.step(t, state, d_est)
+        if out.law_changed and out.errors is not None:
+            mode = out.law
             kind = "cannot-follow" if mode == "none" else (
-                "law-switch" if last_mode is not None else "law-initial")
-            events.append(SimEvent(t, kind, follower.last_reason or f"law {mode}",
-                                   {"from": last_mode or "", "to": mode}))
-            last_mode = mode
-        started = _time.perf_counter()
-        if len(stack):
-            problem = builder.build(stack, bias(state), A, previous_command, d_est)
-            result = allocator_object.allocate(problem)
-            command, status = result.forces, result.status
-            failed = status == Status.FALLBACK
-            if failed and not in_fallback:
-                events.append(SimEvent(t, "fallback", f"allocator fell back "
-                                       f"({result.fallback}): " + "; ".join(result.notes),
-                                       {"status": status}))
-        else:  # nothing can be followed: ramp the thrusters down within their rate limits
-            problem = None
-            step = vehicle.rate_limits * dt
-            command = np.clip(np.zeros(n), previous_command - step, previous_command + step)
-            status, failed = "no-task", False
-        alloc_time = _time.perf_counter() - started
-        in_fallback = failed
-        actuated = vehicle.actuator.apply_checked(command, previous_thrust, dt, d_true)
-        recorder.record(k, state, stack, problem, command, actuated.thrust, d_true, d_est,
-                        mode, status, failed, alloc_time)
-        if stack.finished:
+                "law-switch" if k else "law-initial")
+            events.append(SimEvent(t, kind, out.reason or f"law {mode}",
+                                   {"from": recorder.modes[-1] if k else "", "to": mode}))
+        if out.fallback and not in_fallback:
+            events.append(SimEvent(t, "fallback", out.message, {"status": out.status}))
+        in_fallback = out.fallback
+        command = out.forces
+        actuated = apply(command, previous_thrust, dt, d_true)
+        recorder.record(k, state, out, actuated.thrust, d_true, d_est)
+        if out.errors is None:  # guidance could not produce finite tasks: the run diverged
+            events.append(SimEvent(t, "diverged", out.message, {}))
+            stop_reason = "diverged"
+            break
+        if out.finished:
             events.append(SimEvent(t, "path-end", "the target reached the end of the path; "
                                    "the run stops", {}))
             stop_reason = "path-end"
             break
         # plant over the control period, command held
         thrust = actuated.thrust
-        state_before = state
-        state = integrate(lambda time, x, held=thrust: vehicle.derivative(time, x, held), t,
+        state = integrate(lambda time, x, held=thrust: derivative(time, x, held), t,
                           state, dt, method=method, substeps=substeps)
-        previous_command = command
         previous_thrust = thrust
-        if follower.advance(state_before, dt, stack.errors.s_dot) and target.end == "hold" \
-                and not end_reported:
+        if out.reached_end and controller.follower.target.end == "hold" and not end_reported:
             events.append(SimEvent(t + dt, "path-end", "the target reached the end of the "
                                    "path and holds there", {}))
             end_reported = True
         if bar is not None:
             bar.update(1)
+        y1 = out.errors.y1
         finite = bool(np.isfinite(state).all())
-        if not finite or abs(stack.errors.y1) > options.divergence_bound:
+        if not finite or abs(y1) > bound:
             events.append(SimEvent(t + dt, "diverged", "non-finite state" if not finite else
-                                   f"|y1| = {abs(stack.errors.y1):.3g} m > "
-                                   f"{options.divergence_bound:g} m", {}))
+                                   f"|y1| = {abs(y1):.3g} m > {bound:g} m", {}))
             stop_reason = "diverged"
             break
     if bar is not None:
@@ -301,10 +251,8 @@ def simulate(
     metrics["stopped"] = stop_reason or None
     modes = recorder.modes
     metrics["law_switches"] = sum(1 for a, b in zip(modes, modes[1:], strict=False) if a != b)
-    priorities = recorder.priorities
-    return SimulationResult(frame, events, metrics, vehicle, target.path,
-                            getattr(allocator_object, "name", str(allocator)), dt, priorities,
-                            label)
+    return SimulationResult(frame, events, metrics, vehicle, controller.follower.target.path,
+                            controller.allocator_name, dt, recorder.priorities, label)
 
 
 class _Recorder:
@@ -328,43 +276,51 @@ class _Recorder:
         self._lower, self._upper = vehicle.lower, vehicle.upper
         self._tolerance = 1e-9 * np.maximum(np.abs(vehicle.lower), np.abs(vehicle.upper))
 
-    def record(self, k: int, state, stack, problem, command, thrust, d_true, d_est, mode: str,
-               status: str, failed: bool, alloc_time: float) -> None:
-        """Store control step ``k``."""
+    def record(self, k: int, state: NDArray[np.float64], out: ControlOutput,
+               thrust: NDArray[np.float64], d_true: NDArray[np.float64],
+               d_est: NDArray[np.float64]) -> None:
+        """Store control step ``k`` (the controller's output and what the plant did)."""
         scalars = self.scalars
-        for name, value in zip(col.STATE_COLUMNS, state, strict=True):
+        for name, value in zip(col.STATE_COLUMNS, state.tolist(), strict=True):
             scalars[name][k] = value
-        errors = stack.errors
-        for name in ("nu", "beta", "s", "s1", "y1", "psi"):
-            scalars[name][k] = getattr(errors, name)
-        scalars["delta"][k] = stack.info.get("delta", np.nan)
-        theta_d = stack.info.get("theta_d")
+        errors = out.errors
+        if errors is not None:
+            scalars["nu"][k] = errors.nu
+            scalars["beta"][k] = errors.beta
+            scalars["s"][k] = errors.s
+            scalars["s1"][k] = errors.s1
+            scalars["y1"][k] = errors.y1
+            scalars["psi"][k] = errors.psi
+        info = out.info
+        scalars["delta"][k] = info.get("delta", np.nan)
+        theta_d = info.get("theta_d")
         if theta_d is not None:
             scalars["orientation_error"][k] = wrap_angle(theta_d - state[2])
-        scalars["alloc_time"][k] = alloc_time
+        scalars["alloc_time"][k] = out.timings.allocation
+        command = out.forces
         self.per_thruster["command"][k] = command
         self.per_thruster["thrust"][k] = thrust
         self.per_thruster["efficiency"][k] = d_true
         self.per_thruster["estimate"][k] = d_est
         self.saturated[k] = ((command >= self._upper - self._tolerance)
                              | (command <= self._lower + self._tolerance))
-        self.fallback[k] = failed
-        self.modes.append(mode)
-        self.statuses.append(status)
-        for task, alloc_task in zip(stack.tasks, problem.tasks if problem else (), strict=True):
-            values = self.tasks.get(task.name)
+        self.fallback[k] = out.fallback
+        self.modes.append(out.law)
+        self.statuses.append(out.status)
+        tasks = out.tasks
+        for i, name in enumerate(tasks.names):
+            rows = tasks.rows[i]
+            values = self.tasks.get(name)
             if values is None:
-                rows = task.target.size
-                values = self.tasks[task.name] = {
-                    "target": np.full((self.steps, rows), np.nan),
-                    "achieved": np.full((self.steps, rows), np.nan),
+                size = rows.stop - rows.start
+                values = self.tasks[name] = {
+                    "target": np.full((self.steps, size), np.nan),
+                    "achieved": np.full((self.steps, size), np.nan),
                     "residual": np.full(self.steps, np.nan)}
-                self.priorities[task.name] = int(task.priority)
-            allocated = alloc_task.G @ command
-            residual = allocated - alloc_task.target
-            values["target"][k] = task.target
-            values["achieved"][k] = task.target + residual  # S nu_dot of the commanded forces
-            values["residual"][k] = math.sqrt(float(residual @ residual))
+                self.priorities[name] = tasks.priorities[i]
+            values["target"][k] = tasks.target[rows]
+            values["achieved"][k] = tasks.achieved[rows]  # S nu_dot of the commanded forces
+            values["residual"][k] = tasks.residual_norms[i]
         self.count = k + 1
 
     def frame(self, dt: float) -> pd.DataFrame:

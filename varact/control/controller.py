@@ -1,0 +1,368 @@
+"""The controller: guidance, the allocation problem and the allocator as one object.
+
+:class:`Controller` is what runs once per control period on a vehicle, in a simulator, or in
+someone else's loop: ``step(t, state, efficiency_estimate)`` reads the state, lets the path
+follower pick the law the believed actuation allows and evaluate its tasks, turns them into an
+allocation problem with the vehicle's constants, allocates, and advances the virtual target by
+one control period. It returns a :class:`~varact.control.ControlOutput`.
+
+Everything constant (the vehicle's limits, dead zones, rate limits, inertia, the allocator and
+its options, the control period) is validated when the controller is built; ``step`` checks
+only what a caller hands it every period (state and efficiencies: finite, right shape, d in
+[0, 1]) and reuses its buffers. The controller owns its mutable state (target arc length,
+previous command, last law, the allocator's warm start); :meth:`Controller.reset` starts
+afresh. It holds no global state and pickles (a restored controller has no warm start, which
+changes nothing but the solver's first iterations).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from time import perf_counter
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from varact import allocation as _allocation
+from varact._validation import as_finite_array, as_finite_float, check_positive
+from varact.allocation import Allocator, ProblemBuilder, Status
+from varact.control.output import ControlOutput, StepTimings, TaskValues
+from varact.errors import GuidanceError, ValidationError
+from varact.guidance import LawC, LawCPrime, PathFollower
+from varact.guidance.paths import Path
+
+__all__ = ["Controller", "as_allocator", "as_follower"]
+
+Array = NDArray[np.float64]
+
+#: status of a step whose guidance could not produce finite tasks
+GUIDANCE_FAILED = "guidance-failed"
+#: status of a step where no law applies (thrusters ramped down)
+NO_TASK = "no-task"
+
+
+def as_follower(guidance: Any, dynamics: Any, law: Any = "auto") -> PathFollower:
+    """Return a :class:`~varact.guidance.PathFollower` for ``guidance``.
+
+    Parameters
+    ----------
+    guidance
+        A ready follower, a :class:`~varact.guidance.LawC` / :class:`LawCPrime` (always run),
+        or a path (followed with ``law``).
+    dynamics
+        The vehicle's dynamics model (law C' needs it).
+    law
+        ``"auto"``, ``"C"`` or ``"C'"`` when ``guidance`` is a path; a follower or law object
+        is also accepted here (then ``guidance`` may be None).
+    """
+    if isinstance(law, (PathFollower, LawC, LawCPrime)):
+        guidance = law
+    if isinstance(guidance, PathFollower):
+        return guidance
+    if isinstance(guidance, (LawC, LawCPrime)):
+        return PathFollower.with_law(guidance, dynamics)
+    if isinstance(guidance, Path):
+        if not isinstance(law, str):
+            raise ValidationError("law", "'auto', 'C', \"C'\", a PathFollower, LawC or LawCPrime",
+                                  law)
+        return PathFollower(guidance, dynamics, law=law)
+    if guidance is None:
+        raise ValidationError("path", "a path when the law is given by name", None)
+    raise ValidationError("guidance", "a Path, a PathFollower, a LawC or a LawCPrime", guidance)
+
+
+def as_allocator(allocator: Any, options: Mapping[str, Any] | None = None) -> Allocator:
+    """Return an allocator object for a registered name (with ``options``) or an object."""
+    if isinstance(allocator, str):
+        return _allocation.get(allocator, **dict(options or {}))
+    if options:
+        raise ValidationError("allocator_options", "no options with an allocator object",
+                              options)
+    if not isinstance(allocator, Allocator):
+        raise ValidationError("allocator", "a registered name or a varact Allocator", allocator)
+    return allocator
+
+
+def _check_dead_zones_reachable(dead_zones: Array, rate_limits: Array, names: list[str],
+                                dt: float) -> None:
+    """Refuse a thruster whose dead zone cannot be crossed from 0 within one control step.
+
+    From zero thrust, a command must reach ``dead_zone`` in one step to produce anything; with
+    ``rate_limit * dt < dead_zone`` no admissible command does, and the thruster stays off for
+    the whole run without any allocator being at fault.
+    """
+    reach = rate_limits * dt
+    blocked = (dead_zones > 0) & (reach < dead_zones)
+    if blocked.any():
+        i = int(np.flatnonzero(blocked)[0])
+        raise ValidationError(
+            f"thrusters[{i}] ({names[i]}).dead_zone",
+            f"a dead zone <= rate_limit * dt = {reach[i]:g} N (the most a command can change "
+            f"in one control step of {dt:g} s)", float(dead_zones[i]),
+            "Raise the rate limit or lower the control rate, or the thruster can never start.")
+
+
+class Controller:
+    """Path following with variable actuation, one control step at a time.
+
+    Parameters
+    ----------
+    vehicle
+        A :class:`~varact.plant.Vehicle` (or any object with ``geometry`` (3 x n),
+        ``lower``, ``upper``, ``dead_zones``, ``rate_limits`` (n,), ``thruster_names`` and
+        ``dynamics`` with ``M_inv`` and ``bias(state)``). Only these are kept: the
+        controller never sees the true efficiencies.
+    guidance
+        The path (followed with ``law``), a :class:`~varact.guidance.PathFollower` (gains,
+        orientation target, selector), or a :class:`~varact.guidance.LawC` /
+        :class:`~varact.guidance.LawCPrime` to run whatever the actuation.
+    allocator
+        A registered allocator name (``"qp"``, ``"hqp"``, ``"pinv-zeta"``, ...) or an
+        :class:`~varact.allocation.Allocator` object (a third-party one is fine).
+    law
+        ``"auto"`` (the selector picks C or C' from the actuation at every step), ``"C"`` or
+        ``"C'"``, when ``guidance`` is a path.
+    allocator_options
+        Options of a named allocator (e.g. ``{"solver": "quadprog"}``).
+    control_rate
+        Control frequency [Hz]: the target advances by ``1 / control_rate`` per step and rate
+        limits apply over that period.
+    effort, effort_linear
+        Effort of the allocation problem (see :class:`~varact.allocation.ProblemBuilder`).
+    records
+        Also return the guidance task stack, the allocation problem and the allocation result
+        in every :class:`ControlOutput` (slower: the objects are built every step).
+
+    Attributes
+    ----------
+    follower : PathFollower
+        The guidance (its ``s`` is the target's arc length).
+    allocator : Allocator
+        The allocator.
+    dt : float
+        Control period [s].
+    n : int
+        Number of thrusters.
+    """
+
+    def __init__(
+        self,
+        vehicle: Any,
+        guidance: Any,
+        allocator: str | Allocator = "qp",
+        *,
+        law: Any = "auto",
+        allocator_options: Mapping[str, Any] | None = None,
+        control_rate: float = 100.0,
+        effort: str = "efficiency",
+        effort_linear: float = 0.0,
+        records: bool = False,
+    ) -> None:
+        try:
+            geometry = vehicle.geometry
+            dynamics = vehicle.dynamics
+            lower, upper = vehicle.lower, vehicle.upper
+        except AttributeError:
+            raise ValidationError("vehicle", "a varact.plant.Vehicle", vehicle) from None
+        self.geometry = as_finite_array("vehicle.geometry", geometry, (3, None))
+        self.n = int(self.geometry.shape[1])
+        n = self.n
+        self.lower = as_finite_array("vehicle.lower", lower, (n,), allow_inf=True)
+        self.upper = as_finite_array("vehicle.upper", upper, (n,), allow_inf=True)
+        self.dead_zones = as_finite_array("vehicle.dead_zones",
+                                          getattr(vehicle, "dead_zones", np.zeros(n)), (n,))
+        self.rate_limits = as_finite_array(
+            "vehicle.rate_limits", getattr(vehicle, "rate_limits", np.full(n, np.inf)), (n,),
+            allow_inf=True)
+        self.thruster_names = list(getattr(vehicle, "thruster_names",
+                                           [f"T{i}" for i in range(n)]))
+        self.dynamics = dynamics
+        self.follower = as_follower(guidance, dynamics, law)
+        self.allocator = as_allocator(allocator, allocator_options)
+        self.allocator_name = getattr(self.allocator, "name", str(allocator))
+        self.control_rate = check_positive("control_rate", control_rate)
+        self.dt = 1.0 / self.control_rate
+        _check_dead_zones_reachable(self.dead_zones, self.rate_limits, self.thruster_names,
+                                    self.dt)
+        has_rates = bool(np.isfinite(self.rate_limits).any())
+        self._ramp = self.rate_limits * self.dt
+        self.builder = ProblemBuilder(
+            self.lower, self.upper, M_inv=dynamics.M_inv, dead_zones=self.dead_zones,
+            rate_limits=self.rate_limits if has_rates else None,
+            dt=self.dt if has_rates else None, effort=effort, effort_linear=effort_linear)
+        self.records = bool(records)
+        self._ones = np.ones(n)
+        self._ones.setflags(write=False)
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self, state: ArrayLike | None = None, s: float | None = None,
+              previous_command: ArrayLike | None = None) -> None:
+        """Start afresh: no previous command, no law yet, the allocator's warm start dropped.
+
+        Parameters
+        ----------
+        state
+            The vehicle state ``[x, y, theta_m, u, v, r]``: the target starts at the point of
+            the path closest to it (or at ``s``). Without a state the target is placed at the
+            first :meth:`step`.
+        s
+            Initial target arc length [m].
+        previous_command
+            The thrust currently commanded [N] (default zero), from which rate limits count.
+        """
+        self._previous = np.zeros(self.n) if previous_command is None else \
+            as_finite_array("previous_command", previous_command, (self.n,)).copy()
+        self._mode: str | None = None
+        self._d_key: bytes | None = None
+        self._A: Array | None = None
+        if hasattr(self.allocator, "reset"):
+            self.allocator.reset()
+        if state is not None:
+            state = as_finite_array("state", state, (6,))
+            self.follower.reset(state, None if s is None else as_finite_float("s", s))
+        else:
+            self.follower.s = None if s is None else as_finite_float("s", s)
+            self.follower.selector.reset()
+            self.follower._mode = None
+            self.follower.decision = None
+            self.follower._last_A = None
+
+    @property
+    def s(self) -> float | None:
+        """The virtual target's arc length [m] (None before the first step)."""
+        return self.follower.s
+
+    @property
+    def previous_command(self) -> Array:
+        """The last commanded thrust [N] (a copy)."""
+        return self._previous.copy()
+
+    # ------------------------------------------------------------------ step
+    def _check_inputs(self, state: ArrayLike, efficiency: ArrayLike | None) -> tuple[Array, Array]:
+        state = as_finite_array("state", state, (6,))
+        if efficiency is None:
+            return state, self._ones
+        d = as_finite_array("efficiency_estimate", efficiency, (self.n,))
+        if d.min() < 0.0 or d.max() > 1.0:
+            index = int(np.flatnonzero((d < 0) | (d > 1))[0])
+            raise ValidationError(f"efficiency_estimate[{index}]", "a number in [0, 1]",
+                                  float(d[index]))
+        return state, d
+
+    def _actuation(self, d: Array) -> Array:
+        """``A = A' diag(d)``, recomputed only when ``d`` changes."""
+        key = d.tobytes()
+        if key != self._d_key:
+            self._A = self.geometry * d
+            self._A.setflags(write=False)
+            self._d_key = key
+        return self._A  # type: ignore[return-value]
+
+    def step(self, t: float, state: ArrayLike,
+             efficiency_estimate: ArrayLike | None = None) -> ControlOutput:
+        """One control step at time ``t`` [s] and state ``state``.
+
+        Parameters
+        ----------
+        t
+            Time [s].
+        state
+            ``[x, y, theta_m, u, v, r]`` [m, m, rad, m/s, m/s, rad/s].
+        efficiency_estimate
+            What the controller believes the thruster efficiencies ``d`` are (n,), in [0, 1];
+            default all 1.
+
+        Returns
+        -------
+        ControlOutput
+            The forces to hold until the next step, and what produced them.
+        """
+        started = perf_counter()
+        state, d = self._check_inputs(state, efficiency_estimate)
+        A = self._actuation(d)
+        follower = self.follower
+        try:
+            stack = follower.tasks(t, state, A, self.lower, self.upper)
+        except GuidanceError as error:
+            return self._guidance_failed(started, str(error))
+        guided = perf_counter()
+        mode = follower.mode
+        changed = mode != self._mode
+        self._mode = mode
+        problem = result = None
+        fallback = False
+        message = ""
+        tasks = stack.tasks
+        if tasks:
+            problem = self.builder.build(stack, self.dynamics.bias(state), A, self._previous, d)
+            result = self.allocator.allocate(problem)
+            command, status = result.forces, result.status
+            fallback = status == Status.FALLBACK
+            if fallback:
+                message = f"allocator fell back ({result.fallback}): " + "; ".join(result.notes)
+            values = _task_values(tasks, problem.tasks, command)
+        else:  # nothing can be followed: ramp the thrusters down within their rate limits
+            command = self._ramp_down()
+            status = NO_TASK
+            values = TaskValues()
+        allocated = perf_counter()
+        finished = stack.finished
+        reached = False
+        if not finished:
+            reached = follower.advance(state, self.dt, stack.errors.s_dot)
+        self._previous = command
+        records = self.records
+        ended = perf_counter()
+        return ControlOutput(
+            command, mode, changed, follower.last_reason, status, fallback, stack.errors,
+            stack.info, values, finished, reached,
+            StepTimings(guided - started, allocated - guided, ended - started), message,
+            problem if records else None, result if records else None,
+            stack if records else None)
+
+    def _ramp_down(self) -> Array:
+        previous = self._previous
+        return np.clip(np.zeros(self.n), previous - self._ramp, previous + self._ramp)
+
+    def _guidance_failed(self, started: float, message: str) -> ControlOutput:
+        command = self._ramp_down()
+        self._previous = command
+        changed = self._mode != "none"
+        self._mode = "none"
+        elapsed = perf_counter() - started
+        return ControlOutput(command, "none", changed, message, GUIDANCE_FAILED, False, None,
+                             {}, TaskValues(), False, False, StepTimings(elapsed, 0.0, elapsed),
+                             message)
+
+    def __repr__(self) -> str:
+        return (f"Controller({self.n} thrusters, allocator={self.allocator_name!r}, "
+                f"{self.control_rate:g} Hz, s={self.s})")
+
+
+def _task_values(guidance_tasks, allocation_tasks, command: Array) -> TaskValues:
+    """Targets and achieved values of the guidance tasks for the commanded forces.
+
+    ``achieved = target + (G f - t)`` per task, with ``G`` and ``t`` the task on the forces.
+    """
+    names = []
+    priorities = []
+    rows = []
+    targets = []
+    achieved = []
+    norms = []
+    start = 0
+    for task, alloc_task in zip(guidance_tasks, allocation_tasks, strict=True):
+        residual = alloc_task.G @ command - alloc_task.target
+        target = task.target
+        names.append(task.name)
+        priorities.append(int(task.priority))
+        rows.append(slice(start, start + target.size))
+        start += target.size
+        targets.append(target)
+        achieved.append(target + residual)
+        norms.append(math.sqrt(float(residual @ residual)))
+    return TaskValues(tuple(names), tuple(priorities), tuple(rows), np.concatenate(targets),
+                      np.concatenate(achieved), np.array(norms))
