@@ -27,7 +27,8 @@ HORIZON = 25.0  # s of every scenario
 
 def _scenario_files():
     root = resources.files("varact") / "scenarios"
-    files = sorted(p for p in root.iterdir() if p.name.endswith(".toml") and p.name != "schema.toml")
+    files = sorted(p for p in root.iterdir()
+                   if p.name.endswith(".toml") and p.name != "schema.toml")
     files += sorted(p for p in (root / "library").iterdir() if p.name.endswith(".toml"))
     return files
 

@@ -285,6 +285,19 @@ class BackendAllocator(ConstrainedAllocator):
         """Drop the persistent solver objects (warm starts) and start afresh."""
         self.backend = make_backend(self.solver_name, **self._solver_options)
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle without the solver objects (C extensions); they are rebuilt on load."""
+        state = self.__dict__.copy()
+        state["backend"] = None
+        state["_second"] = None
+        state["prepared"] = None
+        state["_factors"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.backend = make_backend(self.solver_name, **self._solver_options)
+
     def _run(self, qp: QPData):
         return self.run_backend(self.backend, qp)
 
