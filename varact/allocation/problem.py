@@ -123,6 +123,7 @@ class AllocationProblem:
         "lo",
         "lost",
         "lower",
+        "_limits",
         "n",
         "notes",
         "preferred",
@@ -253,22 +254,8 @@ class AllocationProblem:
         self.previous = previous
         self.efficiency = efficiency
         self.actuation = actuation
-        notes: list[str] = []
-        # rate limits -> effective bounds
-        if limits.step is not None:
-            window_lo = previous - limits.step
-            window_hi = previous + limits.step
-            self.lo = np.minimum(np.maximum(window_lo, limits.lower), limits.upper)
-            self.hi = np.minimum(np.maximum(window_hi, limits.lower), limits.upper)
-            conflict = (window_hi < limits.lower) | (window_lo > limits.upper)
-            if conflict.any():
-                notes.append(
-                    "rate limit conflicts with the bounds for force(s) "
-                    f"{np.flatnonzero(conflict).tolist()}: the bounds win"
-                )
-        else:
-            self.lo = limits.lower
-            self.hi = limits.upper
+        self._limits = limits
+        notes = self._apply_rate_window(previous)
 
         # tasks stacked by priority (stable)
         if len(task_list) == 1:
@@ -302,6 +289,42 @@ class AllocationProblem:
         else:
             self.lost = ~self.G.any(axis=0)
         self.notes = tuple(notes)
+        self._prepare_scaled()
+
+    def _apply_rate_window(self, previous: Array | None) -> list[str]:
+        """Set the effective bounds ``lo, hi`` (saturation within the rate-limit window)."""
+        limits = self._limits
+        notes: list[str] = []
+        if limits.step is not None:
+            window_lo = previous - limits.step
+            window_hi = previous + limits.step
+            self.lo = np.minimum(np.maximum(window_lo, limits.lower), limits.upper)
+            self.hi = np.minimum(np.maximum(window_hi, limits.lower), limits.upper)
+            conflict = (window_hi < limits.lower) | (window_lo > limits.upper)
+            if conflict.any():
+                notes.append(
+                    "rate limit conflicts with the bounds for force(s) "
+                    f"{np.flatnonzero(conflict).tolist()}: the bounds win"
+                )
+        else:
+            self.lo = limits.lower
+            self.hi = limits.upper
+        return notes
+
+    def _refresh(self, previous: Array | None) -> None:
+        """Recompute what depends on the task rows and the previous command, in place.
+
+        The fast path of a fixed-structure control loop: the caller has written new values
+        into the rows of :attr:`G` and :attr:`target` (and the same values into the tasks'
+        own arrays), keeping the tasks, their priorities and weights, the efficiencies and the
+        limits; ``previous`` obeys the rules of :meth:`from_checked`. The result is the problem
+        :meth:`from_checked` would assemble from the same parts. A problem refreshed this way
+        must not be shared with a caller that keeps it between steps.
+        """
+        self.previous = previous
+        self.notes = tuple(self._apply_rate_window(previous))
+        if self.efficiency is None:
+            self.lost = ~self.G.any(axis=0)
         self._prepare_scaled()
 
     def _prepare_scaled(self) -> None:

@@ -29,6 +29,7 @@ from varact import allocation as _allocation
 from varact._validation import as_finite_array, as_finite_float, check_positive
 from varact.allocation import Allocator, ProblemBuilder, Status
 from varact.control.output import ControlOutput, StepTimings, TaskValues
+from varact.control.workspace import ProblemWorkspace, structure_of
 from varact.errors import GuidanceError, ValidationError
 from varact.guidance import LawC, LawCPrime, PathFollower
 from varact.guidance.paths import Path
@@ -193,6 +194,11 @@ class Controller:
             rate_limits=self.rate_limits if has_rates else None,
             dt=self.dt if has_rates else None, effort=effort, effort_linear=effort_linear)
         self.records = bool(records)
+        # varact's own allocators never keep a problem between calls, so one problem per task
+        # structure can be refilled in place; a third-party allocator gets a new problem every
+        # step (it may keep references), as do callers asking for full records
+        self._reuse = not self.records and type(self.allocator).__module__.startswith(
+            "varact.allocation")
         self._ones = np.ones(n)
         self._ones.setflags(write=False)
         self.reset()
@@ -218,6 +224,7 @@ class Controller:
         self._mode: str | None = None
         self._d_key: bytes | None = None
         self._A: Array | None = None
+        self._workspace: ProblemWorkspace | None = None
         if hasattr(self.allocator, "reset"):
             self.allocator.reset()
         if state is not None:
@@ -297,13 +304,32 @@ class Controller:
         message = ""
         tasks = stack.tasks
         if tasks:
-            problem = self.builder.build(stack, self.dynamics.bias(state), A, self._previous, d)
+            bias = self.dynamics.bias(state)
+            workspace = None
+            try:
+                if self._reuse:
+                    workspace = self._workspace
+                    if workspace is not None and workspace.key == self._d_key \
+                            and workspace.structure == structure_of(tasks):
+                        problem = workspace.refill(tasks, bias, self._previous)
+                    else:
+                        workspace = self._workspace = ProblemWorkspace(
+                            self.builder, tasks, bias, A, self._previous, d)
+                        problem = workspace.problem
+                else:
+                    problem = self.builder.build(stack, bias, A, self._previous, d)
+            except GuidanceError as error:
+                self._workspace = None
+                return self._guidance_failed(started, str(error))
             result = self.allocator.allocate(problem)
             command, status = result.forces, result.status
             fallback = status == Status.FALLBACK
             if fallback:
                 message = f"allocator fell back ({result.fallback}): " + "; ".join(result.notes)
-            values = _task_values(tasks, problem.tasks, command)
+            if workspace is None:
+                values = _task_values(tasks, problem.tasks, command)
+            else:
+                values = _stacked_task_values(tasks, workspace, command)
         else:  # nothing can be followed: ramp the thrusters down within their rate limits
             command = self._ramp_down()
             status = NO_TASK
@@ -337,9 +363,42 @@ class Controller:
                              {}, TaskValues(), False, False, StepTimings(elapsed, 0.0, elapsed),
                              message)
 
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_workspace"] = None  # its arrays are views of each other: rebuilt at next step
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
     def __repr__(self) -> str:
         return (f"Controller({self.n} thrusters, allocator={self.allocator_name!r}, "
                 f"{self.control_rate:g} Hz, s={self.s})")
+
+
+def _stacked_task_values(guidance_tasks, workspace: ProblemWorkspace,
+                         command: Array) -> TaskValues:
+    """:func:`_task_values` from the workspace's stacked arrays (a few array operations)."""
+    problem = workspace.problem
+    residual = problem.G @ command - problem.target
+    if workspace.order is not None:
+        residual = residual[workspace.order]
+    target = np.concatenate([task.target for task in guidance_tasks])
+    squares = residual * residual
+    return TaskValues(tuple(task.name for task in guidance_tasks),
+                      tuple(task.priority for task in guidance_tasks), workspace.rows
+                      if workspace.order is None else _guidance_rows(guidance_tasks),
+                      target, target + residual,
+                      np.sqrt(np.add.reduceat(squares, workspace.starts)))
+
+
+def _guidance_rows(guidance_tasks) -> tuple[slice, ...]:
+    rows = []
+    start = 0
+    for task in guidance_tasks:
+        rows.append(slice(start, start + task.target.size))
+        start += task.target.size
+    return tuple(rows)
 
 
 def _task_values(guidance_tasks, allocation_tasks, command: Array) -> TaskValues:
