@@ -1,4 +1,4 @@
-"""``varact bench``: time the allocators on allocation-sized problems.
+"""The allocator table of ``varact bench --full``: every allocator and backend on many shapes.
 
 For each case (m task rows, n thrusters, nominal or with a lost thruster, optionally dead zones)
 it times a full ``allocate()`` call on an already built problem and, separately, the build from a
@@ -14,17 +14,16 @@ the machine and its load.
 
 from __future__ import annotations
 
-import argparse
-import sys
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from time import perf_counter
 from typing import Any
 
 import numpy as np
 
-__all__ = ["Case", "add_parser", "cases", "main", "run", "time_calls"]
+from varact.bench.timing import time_calls
+
+__all__ = ["DEFAULT_ALLOCATORS", "Case", "benchmark", "cases", "format_table"]
 
 #: (allocator, options label, options) timed by default.
 DEFAULT_ALLOCATORS: tuple[tuple[str, dict[str, Any]], ...] = (
@@ -139,18 +138,6 @@ def _case(label, geometry, d, m, n, zones, n_targets, rng) -> Case:
     return Case(label, np.eye(m), np.zeros(m), A, d, -limit, limit, zones, stacks)
 
 
-def time_calls(function: Callable[[int], Any], repeat: int, warmup: int = 20) -> np.ndarray:
-    """Call ``function(k)`` for k = 0..repeat-1 and return the times in microseconds."""
-    for k in range(warmup):
-        function(k)
-    times = np.empty(repeat)
-    for k in range(repeat):
-        start = perf_counter()
-        function(k)
-        times[k] = perf_counter() - start
-    return 1e6 * times
-
-
 def _baselines(case: Case, problems: list[Any], repeat: int) -> list[tuple[str, np.ndarray]]:
     import qpsolvers
     from scipy.optimize import lsq_linear
@@ -189,6 +176,13 @@ def _baselines(case: Case, problems: list[Any], repeat: int) -> list[tuple[str, 
             ),
         )
     )
+    import daqp
+
+    def bare_daqp(k: int) -> Any:
+        d = data[k % count]
+        return daqp.solve(d.H, d.h, d.C, d.hi, d.lo, np.zeros(d.h.size, dtype=np.int32))
+
+    rows.append(("baseline daqp.solve (bare)", time_calls(bare_daqp, repeat)))
     mats = [(p.G, p.target) for p in problems]
     rows.append(
         (
@@ -300,87 +294,3 @@ def format_table(rows: list[dict[str, Any]]) -> str:
             f"{r['median_us']:.1f} | {r['p99_us']:.1f} | {r['status']} |"
         )
     return "\n".join(lines)
-
-
-def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``bench`` sub-command."""
-    parser = subparsers.add_parser(
-        "bench",
-        help="time the allocators (median / p99 us) against qpsolvers, lsq_linear and pinv",
-        description=__doc__.split("\n\n")[0] if __doc__ else None,
-    )
-    _arguments(parser)
-    return parser
-
-
-def _arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--repeat", type=int, default=500, help="timed calls per row (500)")
-    parser.add_argument(
-        "--allocators",
-        nargs="+",
-        default=None,
-        help="allocator names (default: every built-in, qp also with path=hard)",
-    )
-    parser.add_argument("--solvers", nargs="+", default=None, help="QP backends (default: all)")
-    parser.add_argument("--no-baselines", action="store_true", help="skip the baselines")
-    parser.add_argument("--no-build", action="store_true", help="skip the with-build timings")
-    parser.add_argument("--quick", action="store_true", help="m=3 n=4 only, 200 calls")
-    parser.add_argument("--output", default=None, help="also write the table to this file")
-    parser.add_argument("--closed-loop", action="store_true",
-                        help="also time 60 s of crab3 at 100 Hz in closed loop per allocator")
-    parser.add_argument("--closed-loop-only", action="store_true",
-                        help="only the closed-loop timing")
-
-
-def run(args: argparse.Namespace) -> int:
-    """Run ``varact bench``; returns the exit status."""
-    if args.allocators:
-        chosen = [(name, {}) for name in args.allocators]
-    else:
-        chosen = list(DEFAULT_ALLOCATORS)
-    repeat = args.repeat
-    selected = None
-    if args.quick:
-        selected = cases(((3, 4),))
-        repeat = min(repeat, 200)
-    if args.closed_loop_only:
-        return _closed_loop(args)
-    rows = benchmark(
-        chosen,
-        solvers=args.solvers,
-        repeat=repeat,
-        selected=selected,
-        baselines=not args.no_baselines,
-        with_build=not args.no_build,
-        progress=lambda text: print(text, file=sys.stderr),
-    )
-    table = format_table(rows)
-    print(table)
-    if args.output:
-        from varact.sim.output import write_text
-
-        write_text(args.output, table + "\n")
-    if args.closed_loop:
-        return _closed_loop(args)
-    return 0
-
-
-def _closed_loop(args: argparse.Namespace) -> int:
-    """The closed-loop wall-time table (see :mod:`varact.sim.benchmark`)."""
-    from varact.sim.benchmark import closed_loop_benchmark, format_closed_loop
-
-    names = args.allocators or ["pinv-zeta", "qp", "hqp", "wls"]
-    print("\nclosed loop: 60 s of crab3 at 100 Hz (T1 lost at 20 s), 3 runs each")
-    print(format_closed_loop(closed_loop_benchmark(names)))
-    return 0
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the benchmark as a script (``python -m varact.bench``)."""
-    parser = argparse.ArgumentParser(prog="varact bench", description=__doc__)
-    _arguments(parser)
-    return run(parser.parse_args(argv))
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

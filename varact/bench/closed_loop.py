@@ -1,8 +1,10 @@
-"""Wall-time benchmark of the closed loop (not a test: numbers depend on the machine).
+"""Wall time of whole closed-loop runs (``simulate``: controller, actuators, plant, recorder).
 
-The reference case of the closed-loop issue: 60 s of crab3 following a circle of radius 10 m at
-100 Hz control (6000 control steps), thruster T1 lost at t = 20 s, heading held. Each
-allocator's run is repeated and the median and worst wall times reported.
+The reference case: 60 s of crab3 following a circle of radius 10 m at 1 m/s with its heading
+held at pi/4, 100 Hz control (6000 steps), thruster T1 lost at t = 20 s. ``qp`` is timed with
+RK4 integration and ``pinv-zeta`` (the source report's unconstrained pseudo-inverse) with RK2,
+as the targets state; ``--full`` times every allocator with both. Each run is repeated and the
+median and worst wall times reported, with the per-step split from the run's own timings.
 """
 
 from __future__ import annotations
@@ -12,13 +14,17 @@ import statistics
 import time
 from collections.abc import Sequence
 
-__all__ = ["CLOSED_LOOP_TARGETS", "closed_loop_benchmark", "format_closed_loop"]
+__all__ = ["CLOSED_LOOP_TARGETS", "DEFAULT_RUNS", "closed_loop_benchmark", "format_closed_loop"]
 
 #: wall-time targets [s] of 60 s at 100 Hz on the project's 2-core machine
-CLOSED_LOOP_TARGETS = {"qp": 1.5, "pinv-zeta": 1.0}
+CLOSED_LOOP_TARGETS = {("qp", "rk4"): 0.5, ("pinv-zeta", "rk2"): 0.35}
+
+#: (allocator, integration method) timed by default
+DEFAULT_RUNS: tuple[tuple[str, str], ...] = (("qp", "rk4"), ("pinv-zeta", "rk2"))
 
 
-def _one_run(allocator: str, duration: float, control_rate: float) -> tuple[float, float]:
+def _one_run(allocator: str, method: str, duration: float, control_rate: float
+             ) -> tuple[float, float, float]:
     from varact.guidance import Circle, FixedHeading, PathFollower
     from varact.plant import StepEfficiency, crab3
     from varact.sim.loop import simulate
@@ -28,48 +34,54 @@ def _one_run(allocator: str, duration: float, control_rate: float) -> tuple[floa
                             orientation=FixedHeading(math.pi / 4))
     started = time.perf_counter()
     result = simulate(vehicle, None, follower, allocator, initial_state=[-4, -12, 0, 0.5, 0, 0],
-                      duration=duration, control_rate=control_rate, progress=False)
+                      duration=duration, control_rate=control_rate, method=method,
+                      progress=False)
     wall = time.perf_counter() - started
-    return wall, float(result.metrics["alloc_time_median_us"])
+    alloc = result.timeseries["alloc_time"].to_numpy()
+    return wall, float(1e6 * statistics.median(alloc)), float(alloc.sum())
 
 
 def closed_loop_benchmark(
-    allocators: Sequence[str] = ("pinv-zeta", "qp", "hqp", "wls"),
+    runs: Sequence[tuple[str, str]] = DEFAULT_RUNS,
     duration: float = 60.0,
     control_rate: float = 100.0,
     repeats: int = 3,
 ) -> list[dict]:
-    """Run the reference closed loop ``repeats`` times per allocator.
+    """Run the reference closed loop ``repeats`` times per (allocator, method).
 
     Returns
     -------
     list of dict
-        Per allocator: ``allocator``, ``steps``, ``wall_median_s``, ``wall_max_s``,
-        ``per_step_us`` (median wall time per control step), ``alloc_median_us`` and
-        ``target_s`` (None where the issue sets none).
+        Per run: ``allocator``, ``method``, ``steps``, ``wall_median_s``, ``wall_max_s``,
+        ``per_step_us`` (median wall time per control step), ``alloc_median_us`` (build +
+        allocate per step), ``alloc_share`` (of the wall time) and ``target_s`` (None where
+        the issue sets none).
     """
     rows = []
-    for name in allocators:
-        walls, allocs = zip(*(_one_run(name, duration, control_rate) for _ in range(repeats)),
-                            strict=True)
+    for name, method in runs:
+        results = [_one_run(name, method, duration, control_rate) for _ in range(repeats)]
+        walls = [r[0] for r in results]
         steps = round(duration * control_rate)
         median = statistics.median(walls)
         rows.append({
-            "allocator": name, "steps": steps, "wall_median_s": median,
+            "allocator": name, "method": method, "steps": steps, "wall_median_s": median,
             "wall_max_s": max(walls), "per_step_us": 1e6 * median / steps,
-            "alloc_median_us": statistics.median(allocs),
-            "target_s": CLOSED_LOOP_TARGETS.get(name),
+            "alloc_median_us": statistics.median(r[1] for r in results),
+            "alloc_share": statistics.median(r[2] / r[0] for r in results),
+            "target_s": CLOSED_LOOP_TARGETS.get((name, method)),
         })
     return rows
 
 
 def format_closed_loop(rows: list[dict]) -> str:
-    """A plain-text table of :func:`closed_loop_benchmark` rows."""
-    lines = [f"{'allocator':12s} {'steps':>6s} {'wall median [s]':>16s} {'wall max [s]':>13s} "
-             f"{'per step [us]':>14s} {'alloc median [us]':>18s} {'target [s]':>11s}"]
+    """A Markdown table of :func:`closed_loop_benchmark` rows."""
+    lines = ["| allocator | method | steps | wall median s | wall max s | per step us "
+             "| build+allocate median us | share of wall | target s |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for row in rows:
-        target = "-" if row["target_s"] is None else f"{row['target_s']:.1f}"
-        lines.append(f"{row['allocator']:12s} {row['steps']:6d} {row['wall_median_s']:16.3f} "
-                     f"{row['wall_max_s']:13.3f} {row['per_step_us']:14.1f} "
-                     f"{row['alloc_median_us']:18.1f} {target:>11s}")
+        target = "-" if row["target_s"] is None else f"{row['target_s']:.2f}"
+        lines.append(f"| {row['allocator']} | {row['method']} | {row['steps']} | "
+                     f"{row['wall_median_s']:.3f} | {row['wall_max_s']:.3f} | "
+                     f"{row['per_step_us']:.1f} | {row['alloc_median_us']:.1f} | "
+                     f"{100 * row['alloc_share']:.0f} % | {target} |")
     return "\n".join(lines)
