@@ -322,10 +322,31 @@ class AllocationProblem:
         must not be shared with a caller that keeps it between steps.
         """
         self.previous = previous
-        self.notes = tuple(self._apply_rate_window(previous))
-        if self.efficiency is None:
+        rate_limited = self._limits.step is not None
+        if rate_limited:
+            self.notes = tuple(self._apply_rate_window(previous))
+        if self.efficiency is None:  # the lost set follows the rows: start again
             self.lost = ~self.G.any(axis=0)
-        self._prepare_scaled()
+            self._prepare_scaled()
+            return
+        # efficiencies fixed, so is the lost set: only the rows and the rate window change
+        s = self.scale_x
+        free = self.free
+        if free.size == self.n:
+            self.Gs = self.G * s
+            if rate_limited:
+                self.lo_x = self.lo / s
+                self.hi_x = self.hi / s
+        else:
+            self.Gs = self.G[:, free] * s
+            if rate_limited:
+                fixed = np.zeros(self.n)
+                for i in np.flatnonzero(self.lost):
+                    fixed[i] = _nearest_to_zero(self.lo[i], self.hi[i], self.dead_zones[i])
+                self.fixed_forces = fixed
+                self.lo_x = self.lo[free] / s
+                self.hi_x = self.hi[free] / s
+        self._prepare_rows()
 
     def _prepare_scaled(self) -> None:
         """Precompute the scaled, reduced form the QP allocators work in.
@@ -369,17 +390,23 @@ class AllocationProblem:
         self.free = free
         self.fixed_forces = fixed
         self.scale_x = s
-        Gs2 = self.Gs * self.Gs
-        h_ref = float(self.row_weights @ Gs2.sum(axis=1)) / free.size if free.size else 0.0
-        self.h_ref = h_ref if h_ref > 0 else 1.0
-        self._normalised = None
-        self._row_norms_squared = Gs2.sum(axis=1)
+        self._prepare_rows()
         #: True when some force that is not lost has a dead zone > 0.
         self.has_dead_zones = bool((free_dead_zones > 0).any())
         #: True when some free force has an L1 effort weight > 0.
         self.has_linear_effort = bool(self.c_x.any())
         #: True when some preferred force is non-zero.
         self.has_preferred = bool(self.xp.any())
+
+    def _prepare_rows(self) -> None:
+        """Row norms and the task Hessian's mean diagonal ``h_ref`` of the scaled rows."""
+        Gs = self.Gs
+        norms_squared = (Gs * Gs).sum(axis=1)
+        size = self.free.size
+        h_ref = float(self.row_weights @ norms_squared) / size if size else 0.0
+        self.h_ref = h_ref if h_ref > 0 else 1.0
+        self._normalised = None
+        self._row_norms_squared = norms_squared
 
     def _normalise(self) -> tuple[Array, Array, Array]:
         """Rows normalised for equality bands (``held``, ``Gn``, ``tn``), computed on demand.

@@ -58,6 +58,7 @@ def closed_loop_benchmark(
         the issue sets none).
     """
     rows = []
+    _one_run("pinv-zeta", "rk2", 0.5, control_rate)  # imports and first-call costs, untimed
     for name, method in runs:
         results = [_one_run(name, method, duration, control_rate) for _ in range(repeats)]
         walls = [r[0] for r in results]

@@ -24,11 +24,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_array, check_positive
 from varact.allocation import Allocator
-from varact.control import Controller, ControlOutput
+from varact.control import Controller, ControlOutput, TaskValues
 from varact.errors import ValidationError
 from varact.guidance import wrap_angle
 from varact.plant import Vehicle, VehicleEfficiency, check_efficiency
-from varact.plant.integrators import integrate
+from varact.plant.integrators import INTEGRATORS, integrate
 from varact.sim import columns as col
 from varact.sim.metrics import ActuatorLimits, MetricOptions, compute_metrics
 from varact.sim.result import SimEvent, SimulationResult
@@ -147,6 +147,8 @@ def simulate(
     control_rate = check_positive("control_rate", control_rate)
     dt = 1.0 / control_rate
     steps = _step_count(duration, dt)
+    if method != "adaptive" and method not in INTEGRATORS:
+        raise ValidationError("method", f"one of {sorted(INTEGRATORS) + ['adaptive']}", method)
     substeps = 1
     if integration_step is not None:
         h = check_positive("integration_step", integration_step)
@@ -190,6 +192,8 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
     derivative = vehicle.derivative
     apply = vehicle.actuator.apply_checked
     bound = options.divergence_bound
+    # one fixed step per control period: call the step directly (what integrate would do)
+    one_step = INTEGRATORS.get(method) if substeps == 1 else None
     end_reported = False
     in_fallback = False
     stop_reason = ""
@@ -221,8 +225,12 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
             break
         # plant over the control period, command held
         thrust = actuated.thrust
-        state = integrate(lambda time, x, held=thrust: derivative(time, x, held), t,
-                          state, dt, method=method, substeps=substeps)
+        if one_step is not None:
+            state = one_step(lambda time, x, held=thrust: derivative(time, x, held), t, state,
+                             dt)
+        else:
+            state = integrate(lambda time, x, held=thrust: derivative(time, x, held), t,
+                              state, dt, method=method, substeps=substeps)
         previous_thrust = thrust
         if out.reached_end and controller.follower.target.end == "hold" and not end_reported:
             events.append(SimEvent(t + dt, "path-end", "the target reached the end of the "
@@ -255,22 +263,44 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
                             controller.allocator_name, dt, recorder.priorities, label)
 
 
+class _TaskLayout:
+    """The stacked task rows of one task structure (names, rows) over the steps that had it."""
+
+    __slots__ = ("names", "priorities", "residuals", "rows", "targets")
+
+    def __init__(self, steps: int, tasks: TaskValues):
+        self.names = tasks.names
+        self.priorities = tasks.priorities
+        self.rows = tasks.rows
+        size = tasks.target.size
+        self.targets = np.full((steps, size), np.nan)
+        self.residuals = np.full((steps, size), np.nan)
+
+
 class _Recorder:
-    """The time series of a run, filled one control step at a time (preallocated arrays)."""
+    """The time series of a run, filled one control step at a time (preallocated arrays).
+
+    A step stores rows (state, path errors, forces, stacked task targets and residuals); what
+    derives from them (saturation flags, achieved task values, residual norms) is computed on
+    the whole run in :meth:`frame`.
+    """
+
+    _ERRORS = ("nu", "beta", "s", "s1", "y1", "psi")
 
     def __init__(self, steps: int, vehicle: Vehicle):
         self.steps = steps
         self.n = vehicle.n_thrusters
-        self.scalars = {name: np.full(steps, np.nan) for name in
-                        (*col.STATE_COLUMNS, *col.PATH_COLUMNS, "orientation_error",
-                         "alloc_time")}
+        self.states = np.full((steps, 6), np.nan)
+        self.errors = np.full((steps, len(self._ERRORS)), np.nan)
+        self.delta = np.full(steps, np.nan)
+        self.orientation_error = np.full(steps, np.nan)
+        self.alloc_time = np.full(steps, np.nan)
         self.per_thruster = {kind: np.full((steps, self.n), np.nan) for kind in
                              ("command", "thrust", "efficiency", "estimate")}
-        self.saturated = np.zeros((steps, self.n), dtype=bool)
         self.fallback = np.zeros(steps, dtype=bool)
         self.modes: list[str] = []
         self.statuses: list[str] = []
-        self.tasks: dict[str, dict[str, NDArray[np.float64]]] = {}
+        self.layouts: dict[tuple[str, ...], _TaskLayout] = {}
         self.priorities: dict[str, int] = {}
         self.count = 0
         self._lower, self._upper = vehicle.lower, vehicle.upper
@@ -280,69 +310,85 @@ class _Recorder:
                thrust: NDArray[np.float64], d_true: NDArray[np.float64],
                d_est: NDArray[np.float64]) -> None:
         """Store control step ``k`` (the controller's output and what the plant did)."""
-        scalars = self.scalars
-        for name, value in zip(col.STATE_COLUMNS, state.tolist(), strict=True):
-            scalars[name][k] = value
+        self.states[k] = state
         errors = out.errors
         if errors is not None:
-            scalars["nu"][k] = errors.nu
-            scalars["beta"][k] = errors.beta
-            scalars["s"][k] = errors.s
-            scalars["s1"][k] = errors.s1
-            scalars["y1"][k] = errors.y1
-            scalars["psi"][k] = errors.psi
+            self.errors[k] = (errors.nu, errors.beta, errors.s, errors.s1, errors.y1,
+                              errors.psi)
         info = out.info
-        scalars["delta"][k] = info.get("delta", np.nan)
+        delta = info.get("delta")
+        if delta is not None:
+            self.delta[k] = delta
         theta_d = info.get("theta_d")
         if theta_d is not None:
-            scalars["orientation_error"][k] = wrap_angle(theta_d - state[2])
-        scalars["alloc_time"][k] = out.timings.allocation
-        command = out.forces
-        self.per_thruster["command"][k] = command
-        self.per_thruster["thrust"][k] = thrust
-        self.per_thruster["efficiency"][k] = d_true
-        self.per_thruster["estimate"][k] = d_est
-        self.saturated[k] = ((command >= self._upper - self._tolerance)
-                             | (command <= self._lower + self._tolerance))
+            self.orientation_error[k] = wrap_angle(theta_d - state[2])
+        self.alloc_time[k] = out.timings.allocation
+        per_thruster = self.per_thruster
+        per_thruster["command"][k] = out.forces
+        per_thruster["thrust"][k] = thrust
+        per_thruster["efficiency"][k] = d_true
+        per_thruster["estimate"][k] = d_est
         self.fallback[k] = out.fallback
         self.modes.append(out.law)
         self.statuses.append(out.status)
         tasks = out.tasks
-        for i, name in enumerate(tasks.names):
-            rows = tasks.rows[i]
-            values = self.tasks.get(name)
-            if values is None:
-                size = rows.stop - rows.start
-                values = self.tasks[name] = {
-                    "target": np.full((self.steps, size), np.nan),
-                    "achieved": np.full((self.steps, size), np.nan),
-                    "residual": np.full(self.steps, np.nan)}
-                self.priorities[name] = tasks.priorities[i]
-            values["target"][k] = tasks.target[rows]
-            values["achieved"][k] = tasks.achieved[rows]  # S nu_dot of the commanded forces
-            values["residual"][k] = tasks.residual_norms[i]
+        if tasks.names:
+            layout = self.layouts.get(tasks.names)
+            if layout is None:
+                layout = self.layouts[tasks.names] = _TaskLayout(self.steps, tasks)
+                for name, priority in zip(tasks.names, tasks.priorities, strict=True):
+                    self.priorities.setdefault(name, priority)
+            layout.targets[k] = tasks.target
+            layout.residuals[k] = tasks.residuals
         self.count = k + 1
+
+    def _task_columns(self, count: int) -> dict[str, dict[str, NDArray[np.float64]]]:
+        """Per task name: target and achieved (steps, rows) and the residual norm (steps,)."""
+        columns: dict[str, dict[str, NDArray[np.float64]]] = {}
+        for layout in self.layouts.values():
+            used = ~np.isnan(layout.targets[:count, 0])
+            for name, rows in zip(layout.names, layout.rows, strict=True):
+                size = rows.stop - rows.start
+                values = columns.get(name)
+                if values is None:
+                    values = columns[name] = {
+                        "target": np.full((count, size), np.nan),
+                        "achieved": np.full((count, size), np.nan),
+                        "residual": np.full(count, np.nan)}
+                target = layout.targets[:count, rows][used]
+                residual = layout.residuals[:count, rows][used]
+                width = min(size, values["target"].shape[1])
+                values["target"][used, :width] = target[:, :width]
+                values["achieved"][used, :width] = (target + residual)[:, :width]
+                values["residual"][used] = np.sqrt((residual * residual).sum(axis=1))
+        return {name: columns[name] for name in self.priorities}
 
     def frame(self, dt: float) -> pd.DataFrame:
         """The recorded steps as a DataFrame (columns of :mod:`varact.sim.columns`)."""
         count = self.count
         data: dict[str, Any] = {"t": np.arange(count) * dt}
-        for name, values in self.scalars.items():
-            if name != "alloc_time":
-                data[name] = values[:count]
+        for i, name in enumerate(col.STATE_COLUMNS):
+            data[name] = self.states[:count, i]
+        for i, name in enumerate(self._ERRORS):
+            data[name] = self.errors[:count, i]
+        data["delta"] = self.delta[:count]
+        data["orientation_error"] = self.orientation_error[:count]
         data["law"] = self.modes[:count]
+        commands = self.per_thruster["command"][:count]
+        saturated = ((commands >= self._upper - self._tolerance)
+                     | (commands <= self._lower + self._tolerance))
         for i in range(self.n):
-            data[col.command_column(i)] = self.per_thruster["command"][:count, i]
+            data[col.command_column(i)] = commands[:, i]
             data[col.thrust_column(i)] = self.per_thruster["thrust"][:count, i]
             data[col.efficiency_column(i)] = self.per_thruster["efficiency"][:count, i]
             data[col.estimate_column(i)] = self.per_thruster["estimate"][:count, i]
-            data[col.saturated_column(i)] = self.saturated[:count, i]
-        for name, values in self.tasks.items():
+            data[col.saturated_column(i)] = saturated[:, i]
+        for name, values in self._task_columns(count).items():
             for row in range(values["target"].shape[1]):
-                data[col.target_column(name, row)] = values["target"][:count, row]
-                data[col.achieved_column(name, row)] = values["achieved"][:count, row]
-            data[col.residual_column(name)] = values["residual"][:count]
+                data[col.target_column(name, row)] = values["target"][:, row]
+                data[col.achieved_column(name, row)] = values["achieved"][:, row]
+            data[col.residual_column(name)] = values["residual"]
         data["alloc_status"] = self.statuses[:count]
-        data["alloc_time"] = self.scalars["alloc_time"][:count]
+        data["alloc_time"] = self.alloc_time[:count]
         data["alloc_fallback"] = self.fallback[:count]
         return pd.DataFrame(data)
