@@ -37,6 +37,7 @@ from varact.guidance.paths import Path
 __all__ = ["Controller", "as_allocator", "as_follower"]
 
 Array = NDArray[np.float64]
+_FLOAT = np.dtype(np.float64)
 
 #: status of a step whose guidance could not produce finite tasks
 GUIDANCE_FAILED = "guidance-failed"
@@ -248,20 +249,28 @@ class Controller:
         return self._previous.copy()
 
     # ------------------------------------------------------------------ step
-    def _check_inputs(self, state: ArrayLike, efficiency: ArrayLike | None) -> tuple[Array, Array]:
-        state = as_finite_array("state", state, (6,))
+    def _check_inputs(self, state: ArrayLike, efficiency: ArrayLike | None
+                      ) -> tuple[Array, Array, bytes]:
+        """``state``, ``d`` and its key; a ``d`` equal to the last one is not checked again."""
+        if not (type(state) is np.ndarray and state.dtype == _FLOAT and state.shape == (6,)
+                and math.isfinite(state.sum())):
+            state = as_finite_array("state", state, (6,))
         if efficiency is None:
-            return state, self._ones
+            efficiency = self._ones
+        if type(efficiency) is np.ndarray and efficiency.dtype == _FLOAT \
+                and efficiency.shape == (self.n,):
+            key = efficiency.tobytes()
+            if key == self._d_key:
+                return state, efficiency, key
         d = as_finite_array("efficiency_estimate", efficiency, (self.n,))
         if d.min() < 0.0 or d.max() > 1.0:
             index = int(np.flatnonzero((d < 0) | (d > 1))[0])
             raise ValidationError(f"efficiency_estimate[{index}]", "a number in [0, 1]",
                                   float(d[index]))
-        return state, d
+        return state, d, d.tobytes()
 
-    def _actuation(self, d: Array) -> Array:
+    def _actuation(self, d: Array, key: bytes) -> Array:
         """``A = A' diag(d)``, recomputed only when ``d`` changes."""
-        key = d.tobytes()
         if key != self._d_key:
             self._A = self.geometry * d
             self._A.setflags(write=False)
@@ -288,8 +297,8 @@ class Controller:
             The forces to hold until the next step, and what produced them.
         """
         started = perf_counter()
-        state, d = self._check_inputs(state, efficiency_estimate)
-        A = self._actuation(d)
+        state, d, key = self._check_inputs(state, efficiency_estimate)
+        A = self._actuation(d, key)
         follower = self.follower
         try:
             stack = follower.tasks(t, state, A, self.lower, self.upper)
@@ -378,50 +387,35 @@ class Controller:
 
 def _stacked_task_values(guidance_tasks, workspace: ProblemWorkspace,
                          command: Array) -> TaskValues:
-    """:func:`_task_values` from the workspace's stacked arrays (a few array operations)."""
+    """:func:`_task_values` from the workspace's stacked arrays (three array operations)."""
     problem = workspace.problem
     residual = problem.G @ command - problem.target
     if workspace.order is not None:
         residual = residual[workspace.order]
     target = np.concatenate([task.target for task in guidance_tasks])
-    squares = residual * residual
-    return TaskValues(tuple(task.name for task in guidance_tasks),
-                      tuple(task.priority for task in guidance_tasks), workspace.rows
-                      if workspace.order is None else _guidance_rows(guidance_tasks),
-                      target, target + residual,
-                      np.sqrt(np.add.reduceat(squares, workspace.starts)))
-
-
-def _guidance_rows(guidance_tasks) -> tuple[slice, ...]:
-    rows = []
-    start = 0
-    for task in guidance_tasks:
-        rows.append(slice(start, start + task.target.size))
-        start += task.target.size
-    return tuple(rows)
+    return TaskValues(workspace.names, workspace.priorities, workspace.guidance_rows, target,
+                      residual)
 
 
 def _task_values(guidance_tasks, allocation_tasks, command: Array) -> TaskValues:
-    """Targets and achieved values of the guidance tasks for the commanded forces.
+    """Targets and residuals of the guidance tasks for the commanded forces.
 
-    ``achieved = target + (G f - t)`` per task, with ``G`` and ``t`` the task on the forces.
+    The residual of a task is ``G f - t`` with ``G`` and ``t`` the task on the forces; its
+    achieved value is the guidance target plus that residual.
     """
     names = []
     priorities = []
     rows = []
     targets = []
-    achieved = []
-    norms = []
+    residuals = []
     start = 0
     for task, alloc_task in zip(guidance_tasks, allocation_tasks, strict=True):
-        residual = alloc_task.G @ command - alloc_task.target
         target = task.target
         names.append(task.name)
         priorities.append(int(task.priority))
         rows.append(slice(start, start + target.size))
         start += target.size
         targets.append(target)
-        achieved.append(target + residual)
-        norms.append(math.sqrt(float(residual @ residual)))
+        residuals.append(alloc_task.G @ command - alloc_task.target)
     return TaskValues(tuple(names), tuple(priorities), tuple(rows), np.concatenate(targets),
-                      np.concatenate(achieved), np.array(norms))
+                      np.concatenate(residuals))

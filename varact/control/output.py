@@ -14,7 +14,10 @@ __all__ = ["ControlOutput", "StepTimings", "TaskValues"]
 Array = NDArray[np.float64]
 
 
-@dataclass(frozen=True, slots=True)
+_EMPTY = np.zeros(0)
+_EMPTY.setflags(write=False)
+
+
 class TaskValues:
     """The guidance tasks of one step and what the commanded forces achieve on them.
 
@@ -30,29 +33,51 @@ class TaskValues:
         Task names and their priority levels (1 = highest).
     rows : tuple of slice
         Rows of each task in the stacked arrays.
-    target, achieved : ndarray, shape (m,)
-        Guidance targets and achieved values.
-    residual_norms : ndarray, shape (len(names),)
-        Euclidean norm of ``achieved - target`` per task.
+    target, residuals : ndarray, shape (m,)
+        Guidance targets and ``achieved - target``.
     """
 
-    names: tuple[str, ...] = ()
-    priorities: tuple[int, ...] = ()
-    rows: tuple[slice, ...] = ()
-    target: Array = field(default_factory=lambda: np.zeros(0))
-    achieved: Array = field(default_factory=lambda: np.zeros(0))
-    residual_norms: Array = field(default_factory=lambda: np.zeros(0))
+    __slots__ = ("_achieved", "_norms", "names", "priorities", "residuals", "rows", "target")
+
+    def __init__(self, names: tuple[str, ...] = (), priorities: tuple[int, ...] = (),
+                 rows: tuple[slice, ...] = (), target: Array = _EMPTY,
+                 residuals: Array = _EMPTY) -> None:
+        self.names = names
+        self.priorities = priorities
+        self.rows = rows
+        self.target = target
+        self.residuals = residuals
+        self._achieved: Array | None = None
+        self._norms: Array | None = None
 
     def __len__(self) -> int:
         return len(self.names)
 
+    @property
+    def achieved(self) -> Array:
+        """Achieved values ``target + residuals`` (m,)."""
+        if self._achieved is None:
+            self._achieved = self.target + self.residuals
+        return self._achieved
+
+    @property
+    def residual_norms(self) -> Array:
+        """Euclidean norm of ``achieved - target`` per task, shape (len(names),)."""
+        if self._norms is None:
+            squares = self.residuals * self.residuals
+            starts = [rows.start for rows in self.rows]
+            self._norms = np.sqrt(np.add.reduceat(squares, starts)) if starts else _EMPTY
+        return self._norms
+
     def residual(self, name: str) -> Array:
         """``achieved - target`` of task ``name`` (rows of that task)."""
-        rows = self.rows[self.names.index(name)]
-        return self.achieved[rows] - self.target[rows]
+        return self.residuals[self.rows[self.names.index(name)]]
+
+    def __repr__(self) -> str:
+        return f"TaskValues({list(self.names)}, residual norms {self.residual_norms})"
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class StepTimings:
     """Wall time of the parts of one control step [s] (``time.perf_counter``).
 
@@ -71,7 +96,7 @@ class StepTimings:
     total: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class ControlOutput:
     """The result of :meth:`varact.control.Controller.step`.
 
@@ -124,7 +149,7 @@ class ControlOutput:
     tasks: TaskValues
     finished: bool = False
     reached_end: bool = False
-    timings: StepTimings = StepTimings()
+    timings: StepTimings = field(default_factory=StepTimings)
     message: str = ""
     problem: Any = None
     result: Any = None

@@ -46,8 +46,8 @@ class ProblemWorkspace:
         workspace's life.
     """
 
-    __slots__ = ("_Minv", "_MinvA", "_rows", "_stacked", "key", "order", "problem", "starts",
-                 "structure")
+    __slots__ = ("_Minv", "_MinvA", "_rows", "_stacked", "guidance_rows", "key", "names",
+                 "order", "priorities", "problem", "structure")
 
     def __init__(self, builder: ProblemBuilder, tasks: tuple[Any, ...], bias: Array, A: Array,
                  previous: Array | None, efficiency: Array) -> None:
@@ -69,8 +69,10 @@ class ProblemWorkspace:
         #: stacked row of each guidance-order row (None: the same order)
         index = np.concatenate([np.arange(r.start, r.stop) for r in self._rows])
         self.order = None if (index == np.arange(index.size)).all() else index
-        #: first row of each task in guidance order
-        self.starts = np.cumsum([0] + [task.S.shape[0] for task in tasks[:-1]])
+        self.names = tuple(task.name for task in tasks)
+        self.priorities = tuple(int(task.priority) for task in tasks)
+        #: rows of each task in guidance order
+        self.guidance_rows = _consecutive_rows(tasks)
         # the tasks' own arrays become views of the stacked rows: one write updates both
         views = []
         for alloc_task, rows in zip(problem.tasks, self._rows, strict=True):
@@ -99,3 +101,13 @@ class ProblemWorkspace:
     def rows(self) -> tuple[slice, ...]:
         """Rows of each task (guidance order) in the problem's stacked arrays."""
         return self._rows
+
+
+def _consecutive_rows(tasks: tuple[Any, ...]) -> tuple[slice, ...]:
+    rows = []
+    start = 0
+    for task in tasks:
+        size = task.S.shape[0]
+        rows.append(slice(start, start + size))
+        start += size
+    return tuple(rows)
