@@ -99,7 +99,8 @@ class Allocator(ABC):
                 start,
                 f"{self.name} returned forces of shape {forces.shape}, expected ({problem.n},)",
             )
-        if not np.isfinite(forces).all():
+        total = float(forces.sum())  # finite unless some force is not (or they overflow)
+        if total - total != 0.0 and not np.isfinite(forces).all():
             return self._fallback(problem, start, f"{self.name} returned non-finite forces")
         if self.respects_limits:
             forces = np.minimum(np.maximum(forces, problem.lo), problem.hi)

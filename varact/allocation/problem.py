@@ -298,10 +298,13 @@ class AllocationProblem:
         if limits.step is not None:
             window_lo = previous - limits.step
             window_hi = previous + limits.step
-            self.lo = np.minimum(np.maximum(window_lo, limits.lower), limits.upper)
-            self.hi = np.minimum(np.maximum(window_hi, limits.lower), limits.upper)
-            conflict = (window_hi < limits.lower) | (window_lo > limits.upper)
-            if conflict.any():
+            self.lo = lo = np.minimum(np.maximum(window_lo, limits.lower), limits.upper)
+            self.hi = hi = np.minimum(np.maximum(window_hi, limits.lower), limits.upper)
+            # a window entirely outside the bounds pins the force at a bound (lo == hi): only
+            # then can there be a conflict to report
+            if (lo == hi).any() and ((window_hi < limits.lower)
+                                     | (window_lo > limits.upper)).any():
+                conflict = (window_hi < limits.lower) | (window_lo > limits.upper)
                 notes.append(
                     "rate limit conflicts with the bounds for force(s) "
                     f"{np.flatnonzero(conflict).tolist()}: the bounds win"

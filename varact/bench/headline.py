@@ -13,16 +13,18 @@ are then replayed, each part timed on the same inputs in the same process:
   ``daqp.Model`` updated and solved (warm-started, as the allocators use it), and the one-shot
   ``daqp.solve``.
 
-Ratios are taken against the persistent-model solve of the same QP (the smaller of the two bare
-times, so the stricter ratio). The passes are interleaved over several rounds so that a change
-in machine load hits every row alike.
+Ratios are taken against the persistent-model solve of the same QP (what the allocators call).
+The passes are interleaved over several rounds so that a change in machine load hits every row
+alike. Wall times (median, 99th percentile) are what the targets are about; the CPU time of the
+calling thread (median) is shown too, because on a shared machine the wall time of a longer call
+includes the time other processes held the core.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from time import perf_counter
+from time import perf_counter, thread_time
 from typing import Any
 
 import numpy as np
@@ -39,6 +41,7 @@ class HeadlineRow:
     label: str
     median_us: float
     p99_us: float
+    cpu_median_us: float
     bare_median_us: float | None = None
     bare_p99_us: float | None = None
     target: str = ""
@@ -123,11 +126,12 @@ def _bare_model(qps: list[Any]):
 
 
 def _timed(function, count: int) -> np.ndarray:
-    times = np.empty(count)
+    """Wall and CPU (this thread) time of each call [us], shape (count, 2)."""
+    times = np.empty((count, 2))
     for k in range(count):
-        start = perf_counter()
+        start, cpu = perf_counter(), thread_time()
         function(k)
-        times[k] = perf_counter() - start
+        times[k] = perf_counter() - start, thread_time() - cpu
     return 1e6 * times
 
 
@@ -172,15 +176,16 @@ def headline(steps: int = 1500, rounds: int = 3, solver: str = "daqp") -> list[H
             samples[f"bare_{name}"].append(_timed(warm, steps))
             samples[f"bare_{name}_once"].append(_timed(once, steps))
     pooled = {key: np.concatenate(value) for key, value in samples.items()}
-    stats = {key: summary(value) for key, value in pooled.items()}
+    stats = {key: (*summary(value[:, 0]), float(np.median(value[:, 1])))
+             for key, value in pooled.items()}
     modes = ", ".join(sorted(record["modes"]))
     rows = [
         HeadlineRow(f"controller.step (qp/{solver}; law {modes})", *stats["step"],
-                    *stats["bare_qp"], "<= 40 us and <= 8x"),
-        HeadlineRow(f"qp.allocate, built problem ({solver})", *stats["qp"], *stats["bare_qp"],
-                    "<= 3x"),
-        HeadlineRow(f"hqp.allocate, two levels ({solver})", *stats["hqp"], *stats["bare_hqp"],
-                    "<= 5x"),
+                    *stats["bare_qp"][:2], "<= 40 us and <= 8x"),
+        HeadlineRow(f"qp.allocate, built problem ({solver})", *stats["qp"],
+                    *stats["bare_qp"][:2], "<= 3x"),
+        HeadlineRow(f"hqp.allocate, two levels ({solver})", *stats["hqp"],
+                    *stats["bare_hqp"][:2], "<= 5x"),
         HeadlineRow("bare daqp: Model.update + solve, qp's QP", *stats["bare_qp"]),
         HeadlineRow("bare daqp: daqp.solve (one-shot), qp's QP", *stats["bare_qp_once"]),
         HeadlineRow("bare daqp: Model.update + solve, hqp's QP", *stats["bare_hqp"]),
@@ -192,11 +197,11 @@ def headline(steps: int = 1500, rounds: int = 3, solver: str = "daqp") -> list[H
 def format_headline(rows: list[HeadlineRow]) -> str:
     """Markdown table of the headline rows."""
     lines = ["| what | median us | p99 us | bare median us | bare p99 us | ratio (median) "
-             "| target |", "|---|---:|---:|---:|---:|---:|---|"]
+             "| CPU median us | target |", "|---|---:|---:|---:|---:|---:|---:|---|"]
     for row in rows:
         bare = ("-", "-") if row.bare_median_us is None else (
             f"{row.bare_median_us:.1f}", f"{row.bare_p99_us:.1f}")
         ratio = "-" if row.ratio is None else f"{row.ratio:.1f}x"
         lines.append(f"| {row.label} | {row.median_us:.1f} | {row.p99_us:.1f} | {bare[0]} | "
-                     f"{bare[1]} | {ratio} | {row.target} |")
+                     f"{bare[1]} | {ratio} | {row.cpu_median_us:.1f} | {row.target} |")
     return "\n".join(lines)
