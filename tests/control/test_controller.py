@@ -154,3 +154,16 @@ def test_third_party_allocator_takes_the_plain_path():
     problem = out.problem
     np.testing.assert_allclose(problem.G @ out.forces, problem.target, atol=1e-9)
     assert out.status == "optimal" and not out.fallback
+
+
+def test_reset_places_the_target_and_the_rate_window():
+    controller, vehicle = _controller()
+    controller.reset(s=3.0, previous_command=[1.0, -1.0, 0.5])
+    out = controller.step(0.0, START, np.ones(3))
+    assert out.errors.s == 3.0
+    step = vehicle.rate_limits * controller.dt  # 20 N/s over 10 ms
+    assert (np.abs(out.forces - [1.0, -1.0, 0.5]) <= step + 1e-12).all()
+    controller.reset(START)
+    out = controller.step(0.0, START, np.ones(3))
+    assert out.errors.s == pytest.approx(controller.follower.target.start(START))
+    assert (np.abs(out.forces) <= step + 1e-12).all()

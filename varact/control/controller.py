@@ -228,15 +228,11 @@ class Controller:
         self._workspace: ProblemWorkspace | None = None
         if hasattr(self.allocator, "reset"):
             self.allocator.reset()
+        self._initial_s = None if s is None else as_finite_float("s", s)
         if state is not None:
-            state = as_finite_array("state", state, (6,))
-            self.follower.reset(state, None if s is None else as_finite_float("s", s))
-        else:
-            self.follower.s = None if s is None else as_finite_float("s", s)
-            self.follower.selector.reset()
-            self.follower._mode = None
-            self.follower.decision = None
-            self.follower._last_A = None
+            self.follower.reset(as_finite_array("state", state, (6,)), self._initial_s)
+        else:  # the follower starts afresh at the first step, from that step's state
+            self.follower.s = None
 
     @property
     def s(self) -> float | None:
@@ -300,6 +296,8 @@ class Controller:
         state, d, key = self._check_inputs(state, efficiency_estimate)
         A = self._actuation(d, key)
         follower = self.follower
+        if follower.s is None:
+            follower.reset(state, self._initial_s)
         try:
             stack = follower.tasks(t, state, A, self.lower, self.upper)
         except GuidanceError as error:

@@ -137,6 +137,8 @@ def simulate(
     Returns
     -------
     SimulationResult
+        When guidance cannot produce finite tasks (a non-finite target, a speed reference that
+        is not positive), the run ends at that step with a ``"diverged"`` event saying why.
     """
     if not isinstance(vehicle, Vehicle):
         raise ValidationError("vehicle", "a varact.plant.Vehicle", vehicle)
@@ -215,7 +217,8 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
         actuated = apply(command, previous_thrust, dt, d_true)
         recorder.record(k, state, out, actuated.thrust, d_true, d_est)
         if out.errors is None:  # guidance could not produce finite tasks: the run diverged
-            events.append(SimEvent(t, "diverged", out.message, {}))
+            events.append(SimEvent(t, "diverged", f"guidance failed: {out.message}",
+                                   {"status": out.status}))
             stop_reason = "diverged"
             break
         if out.finished:
