@@ -8,10 +8,14 @@ guidance
     Paths, the virtual-target path-following errors, laws C and C' as task stacks.
 allocation
     Allocation problems, the allocator registry and the built-in allocators.
+control
+    The controller: guidance, allocation problem and allocator in one step (for any loop).
 sim
     Closed loop, scenario files, metrics, campaigns.
 viz
     Matplotlib figures.
+bench
+    Benchmarks (``varact bench``).
 """
 
 from varact.errors import (
