@@ -30,6 +30,11 @@ def test_headline_rows_pair_each_allocator_with_the_bare_solve_of_its_qps():
     for row in rows:
         assert 0 < row.median_us <= row.p99_us
     # the allocators' ratio uses the bare row of the same QPs
-    assert by_label["qp.allocate"].bare_median_us == rows[3].median_us
-    assert by_label["hqp.allocate"].bare_median_us == rows[5].median_us
+    bare = {row.label: row for row in rows if row.label.startswith("bare")}
+    assert by_label["qp.allocate"].bare_median_us == \
+        bare["bare daqp: Model.update + solve, qp's QP"].median_us
+    assert by_label["hqp.allocate"].bare_median_us == \
+        bare["bare daqp: Model.update + solve, hqp's QP"].median_us
+    parts = [row for row in rows if row.label.strip().startswith("of which")]
+    assert len(parts) == 2 and sum(p.median_us for p in parts) <= 1.5 * rows[0].p99_us
     assert format_headline(rows).count("\n") == len(rows) + 1

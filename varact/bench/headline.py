@@ -155,7 +155,8 @@ def headline(steps: int = 1500, rounds: int = 3, solver: str = "daqp") -> list[H
     states, ds, ts = record["state"], record["d"], record["t"]
     problems = record["problem"]
     samples: dict[str, list[np.ndarray]] = {key: [] for key in (
-        "step", "qp", "hqp", "bare_qp", "bare_qp_once", "bare_hqp", "bare_hqp_once")}
+        "step", "guidance", "allocation", "qp", "hqp", "bare_qp", "bare_qp_once", "bare_hqp",
+        "bare_hqp_once")}
     from varact.guidance import PathFollower
 
     for _ in range(rounds):
@@ -165,8 +166,15 @@ def headline(steps: int = 1500, rounds: int = 3, solver: str = "daqp") -> list[H
         controller = Controller(vehicle, follower, "qp", allocator_options={"solver": solver},
                                 control_rate=100.0)
         controller.reset(states[0])
-        samples["step"].append(_timed(lambda k, c=controller: c.step(ts[k], states[k], ds[k]),
-                                      steps))
+        parts: list[tuple[float, float]] = []
+
+        def step(k: int, c=controller, parts=parts) -> None:
+            timings = c.step(ts[k], states[k], ds[k]).timings
+            parts.append((timings.guidance, timings.allocation))
+
+        samples["step"].append(_timed(step, steps))
+        samples["guidance"].append(1e6 * np.array([(g, g) for g, _ in parts]))
+        samples["allocation"].append(1e6 * np.array([(a, a) for _, a in parts]))
         qp = allocation.get("qp", solver=solver)
         samples["qp"].append(_timed(lambda k, a=qp: a.allocate(problems[k]), steps))
         hqp = allocation.get("hqp", solver=solver)
@@ -182,6 +190,10 @@ def headline(steps: int = 1500, rounds: int = 3, solver: str = "daqp") -> list[H
     rows = [
         HeadlineRow(f"controller.step (qp/{solver}; law {modes})", *stats["step"],
                     *stats["bare_qp"][:2], "<= 40 us and <= 8x"),
+        HeadlineRow("  of which guidance (law selection and tasks)", *stats["guidance"][:2],
+                    float("nan")),
+        HeadlineRow("  of which problem refill + qp.allocate", *stats["allocation"][:2],
+                    float("nan")),
         HeadlineRow(f"qp.allocate, built problem ({solver})", *stats["qp"],
                     *stats["bare_qp"][:2], "<= 3x"),
         HeadlineRow(f"hqp.allocate, two levels ({solver})", *stats["hqp"],
@@ -202,6 +214,7 @@ def format_headline(rows: list[HeadlineRow]) -> str:
         bare = ("-", "-") if row.bare_median_us is None else (
             f"{row.bare_median_us:.1f}", f"{row.bare_p99_us:.1f}")
         ratio = "-" if row.ratio is None else f"{row.ratio:.1f}x"
+        cpu = "-" if math.isnan(row.cpu_median_us) else f"{row.cpu_median_us:.1f}"
         lines.append(f"| {row.label} | {row.median_us:.1f} | {row.p99_us:.1f} | {bare[0]} | "
-                     f"{bare[1]} | {ratio} | {row.cpu_median_us:.1f} | {row.target} |")
+                     f"{bare[1]} | {ratio} | {cpu} | {row.target} |")
     return "\n".join(lines)
