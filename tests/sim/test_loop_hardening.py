@@ -57,6 +57,13 @@ def test_control_period_longer_than_the_run_is_refused(rate):
                  initial_state=[0, -9, 0, 0.5, 0, 0], duration=60.0, control_rate=rate)
 
 
+def test_a_run_that_is_not_a_whole_number_of_periods_is_refused():
+    # 0.02 Hz over 60 s would be one 50 s step: 10 s of the run silently lost
+    with pytest.raises(ValidationError, match="duration"):
+        simulate(crab3(), Circle((0.0, 0.0), 10.0), "auto", "qp",
+                 initial_state=[0, -9, 0, 0.5, 0, 0], duration=60.0, control_rate=0.02)
+
+
 def test_control_period_equal_to_the_run_is_one_step():
     vehicle = crab3()
     result = simulate(vehicle, Circle((0.0, 0.0), 10.0), "auto", "pinv-zeta",

@@ -170,13 +170,23 @@ def simulate(
 
 
 def _step_count(duration: float, dt: float) -> int:
-    """The number of control steps of a run (refusing a period longer than the run)."""
+    """The number of control steps of a run.
+
+    Refuses a control period longer than the run, and a run whose whole number of periods
+    would miss the asked duration by more than 1 % (e.g. 0.02 Hz over 60 s: one 50 s step).
+    """
     if dt > duration * (1.0 + 1e-9):
         raise ValidationError(
             "control_rate", f"at least 1 / duration = {1.0 / duration:g} Hz (one control step "
             f"of {dt:g} s would overrun the {duration:g} s run)", 1.0 / dt,
             "Raise the control rate or lengthen the run.")
-    return max(1, round(duration / dt))
+    steps = max(1, round(duration / dt))
+    if abs(steps * dt - duration) > 0.01 * duration:
+        raise ValidationError(
+            "duration", f"a whole number of control periods of {dt:g} s (within 1 %): "
+            f"{steps} periods simulate {steps * dt:g} s", duration,
+            "Choose a duration that is a multiple of 1 / control_rate.")
+    return steps
 
 
 def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], estimate,
