@@ -167,3 +167,23 @@ def test_reset_places_the_target_and_the_rate_window():
     out = controller.step(0.0, START, np.ones(3))
     assert out.errors.s == pytest.approx(controller.follower.target.start(START))
     assert (np.abs(out.forces) <= step + 1e-12).all()
+
+
+def test_registered_plain_function_gets_a_fresh_problem_every_step():
+    from varact import allocation
+
+    seen = []
+
+    def keeps_problems(problem):  # a third-party function that keeps what it is given
+        seen.append(problem)
+        return np.zeros(problem.n)
+
+    allocation.register("keeps-problems-test", lambda: keeps_problems, replace=True)
+    try:
+        controller = Controller(crab3(), Circle((0.0, 0.0), 10.0), "keeps-problems-test")
+        controller.step(0.0, START, np.ones(3))
+        controller.step(0.01, START, np.ones(3))
+    finally:
+        allocation.unregister("keeps-problems-test")
+    assert len(seen) == 2 and seen[0] is not seen[1]
+    assert not np.array_equal(seen[0].target, seen[1].target)  # the first was not overwritten

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from varact import allocation as _allocation
 from varact._validation import as_finite_array, as_finite_float, check_positive
 from varact.allocation import Allocator, ProblemBuilder, Status
+from varact.allocation.base import FunctionAllocator
 from varact.control.output import ControlOutput, StepTimings, TaskValues
 from varact.control.workspace import ProblemWorkspace, structure_of
 from varact.errors import GuidanceError, ValidationError
@@ -198,8 +199,9 @@ class Controller:
         # varact's own allocators never keep a problem between calls, so one problem per task
         # structure can be refilled in place; a third-party allocator gets a new problem every
         # step (it may keep references), as do callers asking for full records
-        self._reuse = not self.records and type(self.allocator).__module__.startswith(
-            "varact.allocation")
+        self._reuse = (not self.records
+                       and type(self.allocator).__module__.startswith("varact.allocation")
+                       and not isinstance(self.allocator, FunctionAllocator))
         self._ones = np.ones(n)
         self._ones.setflags(write=False)
         self.reset()
