@@ -94,7 +94,7 @@ def objective(problem, f, gamma, effort=1e-3, factors=None):
     return float(
         rho @ (r * r)
         + mu * problem.effort_weight[free] @ (dx * dx)
-        + problem.effort_linear[free] @ np.abs(f[free] / s[free])
+        + h_ref(problem) * problem.effort_linear[free] @ np.abs(f[free] / s[free])
     )
 
 

@@ -235,7 +235,7 @@ def test_linear_effort_matches_sign_enumeration():
                 lo[i] = 0.0
             else:
                 hi[i] = 0.0
-            c[i] = signs[k] * problem.effort_linear[i]
+            c[i] = signs[k] * h_ref(problem) * problem.effort_linear[i]
         H = A.T @ A + mu * np.eye(n)
         b = A.T @ problem.target - 0.5 * c
         C = np.hstack([np.eye(n), -np.eye(n)])

@@ -3,19 +3,23 @@
 Everything here works in the problem's reduced, scaled variables ``x = f / s`` (lost forces
 removed, ``s`` the force scale, see :meth:`AllocationProblem._prepare_scaled`). The objective is
 
-    J(x) = sum_r rho_r (G_r x - t_r)^2  +  mu sum_i e_i (x_i - xp_i)^2  +  sum_i c_i |x_i|
+    J(x) = sum_r rho_r (G_r x - t_r)^2  +  mu sum_i e_i (x_i - xp_i)^2  +  h_ref sum_i c_i |x_i|
 
 with ``rho_r`` a factor per task row (its weight times its level's priority weight), ``e`` the
 quadratic effort weights, ``c`` the linear (L1) effort weights and ``mu = effort * h_ref``, where
-``h_ref`` is the mean diagonal of the row-weighted task Hessian: the effort is *relative* to the
-tasks, so multiplying every task row and its target by a constant leaves the solution unchanged.
+``h_ref`` is the mean diagonal of the row-weighted task Hessian: both efforts are *relative* to
+the tasks, so multiplying every task row and its target by a constant leaves the solution
+unchanged (the L1 term too: without ``h_ref`` it would dominate tasks scaled by 1e-6 by 1e12).
 
 Hard rows (equalities of ``qp(path="hard")`` and of ``hqp``) become two-sided constraints on the
 normalised rows, ``|G_r x / |G_r| - t_r / |G_r|| <= band``.
 
 The L1 effort is exact: each force with ``c_i > 0`` is split into ``x_i = p_i - q_i`` with
-``p_i, q_i >= 0`` and a negligible ``1e-9`` proximal term on ``p`` and ``q``, so the solvers see
-a smooth strictly convex QP whose solution has ``x_i = 0`` exactly when switching off is optimal.
+``p_i, q_i >= 0``, so the solvers see a smooth QP whose solution has ``x_i = 0`` exactly when
+switching off is optimal. Half of the force's effort curvature ``eps_i`` is moved from ``x_i^2``
+onto ``p_i^2 + q_i^2``: since one part is 0 at the optimum this leaves the QP unchanged, and
+makes it strictly convex along ``p_i + q_i`` with a curvature relative to the effort (a tiny
+proximal term there makes an ill-conditioned QP that active-set solvers solve inexactly).
 """
 
 from __future__ import annotations
@@ -196,15 +200,20 @@ def build_qp(
     split = np.flatnonzero(c > 0)
     ns = split.size
     ny = nx + ns
+    # half of each split force's effort curvature moves onto its two parts: at the optimum one
+    # part is 0, so eps (p^2 + q^2) = eps x^2 and the QP is unchanged, but it is now strictly
+    # convex along p + q with curvature eps (relative to the effort, not a 1e-9 proximal)
+    eps = 0.5 * (mu * inv) * problem.e_x[split] + SPLIT_PROXIMAL
+    H[split, split] -= eps
     Hy = np.zeros((ny, ny))
     Hy[:nx, :nx] = H
     cross = -H[:, split]
     Hy[:nx, nx:] = cross
     Hy[nx:, :nx] = cross.T
     Hy[nx:, nx:] = H[np.ix_(split, split)]
-    idx = np.concatenate((split, np.arange(nx, ny)))
-    Hy[idx, idx] += SPLIT_PROXIMAL
-    half_c = 0.5 * c[split] * inv
+    Hy[split, split] += eps
+    Hy[nx + np.arange(ns), nx + np.arange(ns)] += eps
+    half_c = 0.5 * c[split] * (problem.h_ref * inv)  # L1 relative to the tasks
     hy = np.concatenate((g, -g[split] + half_c))
     hy[split] += half_c
     Cy = np.hstack((C, -C[:, split])) if C.shape[0] else np.zeros((0, ny))
@@ -218,4 +227,5 @@ def objective_value(problem: AllocationProblem, x: Array, row_factors: Array, ef
     r = problem.Gs @ x - problem.target
     mu = effort * problem.h_ref
     dx = x - problem.xp
-    return float(row_factors @ (r * r) + mu * (problem.e_x @ (dx * dx)) + problem.c_x @ np.abs(x))
+    linear = problem.h_ref * (problem.c_x @ np.abs(x))
+    return float(row_factors @ (r * r) + mu * (problem.e_x @ (dx * dx)) + linear)

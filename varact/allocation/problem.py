@@ -59,8 +59,10 @@ class AllocationProblem:
         :attr:`force_scale`.
     effort_linear
         Linear (L1) effort weight per force (dimensionless, >= 0); default 0. Adds
-        ``sum_i effort_linear_i |f_i| / s_i``: a positive value switches a force off (exactly 0)
-        when the others can do its work. See :func:`varact.allocation.efficiency_effort`.
+        ``h_ref sum_i effort_linear_i |f_i| / s_i`` (``h_ref`` the task scale, see
+        :mod:`varact.allocation.formulation`: relative to the tasks, like the quadratic effort):
+        a positive value switches a force off (exactly 0) when the others can do its work. See
+        :func:`varact.allocation.efficiency_effort`.
     preferred
         Preferred forces (N), shape ``(n,)``; default 0.
     efficiency
@@ -370,6 +372,11 @@ class AllocationProblem:
             safe = np.where(held, norms, 1.0)
             self._normalised = (held, self.Gs / safe[:, None], self.target / safe)
         return self._normalised
+
+    @property
+    def row_norms_squared(self) -> Array:
+        """Squared norms of the rows of :attr:`Gs`."""
+        return self._row_norms_squared
 
     @property
     def held(self) -> NDArray[np.bool_]:
