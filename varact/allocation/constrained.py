@@ -11,6 +11,7 @@ reduced scaled forces (:meth:`ConstrainedAllocator.convex`); this module adds
 from __future__ import annotations
 
 from abc import abstractmethod
+from collections import Counter
 from dataclasses import dataclass
 from time import perf_counter
 from typing import Any
@@ -26,6 +27,7 @@ from varact.allocation.fallback import fallback_forces
 from varact.allocation.formulation import QPData
 from varact.allocation.problem import AllocationProblem
 from varact.allocation.result import AllocationResult, Status
+from varact.allocation.solution_check import FEASIBILITY_TOL, KKT_TOL, kkt_residual, violation
 from varact.errors import SolverError, ValidationError
 
 __all__ = ["ConstrainedAllocator", "ConvexSolution", "SolveFailed", "snap"]
@@ -109,6 +111,9 @@ class ConstrainedAllocator(Allocator):
         self._factors: tuple[AllocationProblem, Array] | None = None
         #: whether convex() must compute the objective key (only the dead-zone search needs it)
         self.need_key = True
+        #: points rejected by the solution check, per backend (see :meth:`run_backend`)
+        self.rejected: Counter[str] = Counter()
+        self._notes: list[str] = []
 
     # -------------------------------------------------------------- to implement
     @abstractmethod
@@ -150,13 +155,31 @@ class ConstrainedAllocator(Allocator):
         def second_opinion(qp: QPData) -> BackendSolution:
             if self._second is None:
                 self._second = QuadprogBackend()
+            if backend.name == "quadprog":
+                return BackendSolution(None, "failed")
             return self.run_backend(self._second, qp)
 
         run.second_opinion = second_opinion  # type: ignore[attr-defined]
         return run
 
     def run_backend(self, backend, qp: QPData) -> BackendSolution:
-        """Call ``backend`` on ``qp``, timing it and snapping the solution to the bounds."""
+        """Call ``backend`` on ``qp``, check the point, and snap it to the bounds.
+
+        A point outside the bounds or the constraints (beyond
+        :data:`~varact.allocation.solution_check.FEASIBILITY_TOL`) is never clipped into
+        place: it is rejected. So is, from an approximate backend (``backend.exact`` False), a
+        point whose KKT residual exceeds :data:`~varact.allocation.solution_check.KKT_TOL`.
+        A rejected point gets the exact second opinion (quadprog) on the same QP; the
+        rejection is counted in :attr:`rejected` and reported in the result's notes.
+        """
+        solution = self._solve_checked(backend, qp)
+        if solution.x is not None:
+            if self._exact_snap or qp.split.size > 0:
+                solution.x = qp.x_from_y(snap(solution.x, qp.lo, qp.hi))
+            # else: the guard in Allocator.allocate clips the forces to the bounds
+        return solution
+
+    def _solve_checked(self, backend, qp: QPData) -> BackendSolution:
         start = perf_counter()
         try:
             solution = backend.solve(qp.H, qp.h, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
@@ -165,11 +188,23 @@ class ConstrainedAllocator(Allocator):
         finally:
             self._solve_time += perf_counter() - start
         self._solves += 1
-        if solution.x is not None:
-            if self._exact_snap or qp.split.size > 0:
-                solution.x = qp.x_from_y(snap(solution.x, qp.lo, qp.hi))
-            # else: the guard in Allocator.allocate clips the forces to the bounds
-        return solution
+        if solution.x is None:
+            return solution
+        reason = _rejection(backend, qp, solution.x)
+        if reason is None:
+            return solution
+        self.rejected[backend.name] += 1
+        if backend.name == "quadprog":
+            self._notes.append(f"quadprog point rejected ({reason})")
+            return BackendSolution(None, "failed", solution.iterations)
+        if self._second is None:
+            self._second = QuadprogBackend()
+        second = self._solve_checked(self._second, qp)
+        if second.ok:
+            self._notes.append(
+                f"{backend.name} point rejected ({reason}): quadprog's solution used"
+            )
+        return second
 
     # -------------------------------------------------------------- solve
     def solve(self, problem: AllocationProblem) -> AllocationResult:  # noqa: D102
@@ -181,7 +216,7 @@ class ConstrainedAllocator(Allocator):
         self.need_key = use_bnb
         self.prepared = None  # a QP built once per problem, reused across dead-zone nodes
         self._factors = None  # per-call cache of the row factors (never reused across calls)
-        notes = list(problem.notes) if problem.notes else []
+        self._notes = notes = list(problem.notes) if problem.notes else []
         status = Status.OPTIMAL
         info: dict[str, object] = {}
         nx = problem.free.size
@@ -236,7 +271,7 @@ class ConstrainedAllocator(Allocator):
                 build_time=self._build_time,
                 solve_time=self._solve_time,
                 fallback=which,
-                notes=tuple(notes),
+                notes=tuple(dict.fromkeys(notes)),
                 info={"solves": self._solves, **info},
             )
         if solution.infeasible_tasks:
@@ -256,9 +291,21 @@ class ConstrainedAllocator(Allocator):
             build_time=self._build_time,
             solve_time=self._solve_time,
             infeasible_tasks=solution.infeasible_tasks,
-            notes=tuple(notes),
+            notes=tuple(dict.fromkeys(notes)),
             info=info,
         )
+
+
+def _rejection(backend, qp: QPData, y) -> str | None:
+    """Why the point ``y`` a backend returned for ``qp`` is not acceptable, or None."""
+    worst = violation(y, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
+    if worst > FEASIBILITY_TOL:
+        return f"violates its bounds or constraints by {worst:.1e}"
+    if not getattr(backend, "exact", True):
+        residual = kkt_residual(qp.H, qp.h, y, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
+        if residual > KKT_TOL:
+            return f"KKT residual {residual:.1e} > {KKT_TOL:g}"
+    return None
 
 
 class BackendAllocator(ConstrainedAllocator):

@@ -104,6 +104,11 @@ class HierarchicalQP(BackendAllocator):
             return ConvexSolution(x, (), names)
         r = problem.Gs @ x - problem.target
         weighted = problem.row_weights * r * r
-        key = tuple(float(weighted[rows].sum()) for rows in problem.level_rows)
+        # an attained level counts 0: its residual is band round-off, which must not decide
+        # between dead-zone nodes (an unattained level's residual does)
+        key = tuple(
+            float(weighted[rows].sum()) if j in outcome.infeasible_levels else 0.0
+            for j, rows in enumerate(problem.level_rows)
+        )
         key += (objective_value(problem, x, zero, self.effort),)
         return ConvexSolution(x, key, names)
