@@ -178,7 +178,7 @@ def _baselines(case: Case, problems: list[Any], repeat: int) -> list[tuple[str, 
         root = np.sqrt(factors)
         mu = np.sqrt(1e-3 * p.h_ref * p.e_x)
         A = np.vstack((p.Gs * root[:, None], np.diag(mu)))
-        b = np.concatenate((p.target * root, mu * p.xp))
+        b = np.concatenate((p.ts * root, mu * p.xp))
         ls.append((A, b, (p.lo_x, p.hi_x)))
     rows.append(
         (

@@ -54,7 +54,7 @@ def fallback_forces(problem: AllocationProblem, gamma: float = 1e4) -> tuple[Arr
         root = np.sqrt(factors)
         mu = 1e-6 * problem.h_ref
         A = np.vstack((problem.Gs * root[:, None], np.sqrt(mu) * np.eye(problem.Gs.shape[1])))
-        b = np.concatenate((problem.target * root, np.sqrt(mu) * problem.xp))
+        b = np.concatenate((problem.ts * root, np.sqrt(mu) * problem.xp))
         lo, hi = problem.lo_x, problem.hi_x
         if A.shape[1] == 0:
             raise ValueError("no free forces")

@@ -170,7 +170,7 @@ def build_qp(
         Stored on the result, for inspection.
     """
     Gs = problem.Gs
-    t = problem.target
+    t = problem.ts
     mu = effort * problem.h_ref
     Gw = Gs * row_factors[:, None]
     H = Gs.T @ Gw
@@ -224,7 +224,7 @@ def build_qp(
 
 def objective_value(problem: AllocationProblem, x: Array, row_factors: Array, effort: float):
     """Return :math:`J(x)` (module docstring) for reduced scaled forces ``x``."""
-    r = problem.Gs @ x - problem.target
+    r = problem.Gs @ x - problem.ts
     mu = effort * problem.h_ref
     dx = x - problem.xp
     linear = problem.h_ref * (problem.c_x @ np.abs(x))

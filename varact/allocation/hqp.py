@@ -102,7 +102,7 @@ class HierarchicalQP(BackendAllocator):
         )
         if not self.need_key:
             return ConvexSolution(x, (), names)
-        r = problem.Gs @ x - problem.target
+        r = problem.Gs @ x - problem.ts
         weighted = problem.row_weights * r * r
         # an attained level counts 0: its residual is band round-off, which must not decide
         # between dead-zone nodes (an unattained level's residual does)

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from varact._validation import as_finite_array
 from varact.allocation.limits import ForceLimits, broadcast, nonnegative
 from varact.allocation.task import Task
-from varact.errors import ValidationError
+from varact.errors import Described, ValidationError
 
 __all__ = ["AllocationProblem"]
 
@@ -87,6 +87,11 @@ class AllocationProblem:
         All task rows stacked by priority (stable within a level): ``(m, n)``, ``(m,)``, ``(m,)``.
     level_rows : tuple of slice
         Rows of :attr:`G` belonging to each level of :attr:`levels`.
+    Gs, ts : ndarray
+        What the QP allocators work with: the task rows in scaled, reduced forces,
+        ``G[:, free] * s / 2**task_exponent``, and the targets ``target / 2**task_exponent``
+        (``Gs x - ts`` is the residual divided by ``2**task_exponent``; the power of two makes
+        the largest ``|Gs|`` lie in [0.5, 1), so tiny or huge task units solve alike).
     lo, hi : ndarray
         Effective bounds (N): saturation intersected with the rate-limit window.
     lost : ndarray of bool
@@ -133,6 +138,8 @@ class AllocationProblem:
         "row_levels",
         "row_weights",
         "target",
+        "task_exponent",
+        "ts",
         "tasks",
         "upper",
     )
@@ -321,7 +328,8 @@ class AllocationProblem:
             for i in np.flatnonzero(lost):
                 fixed[i] = _nearest_to_zero(self.lo[i], self.hi[i], self.dead_zones[i])
             s = self.force_scale[free]
-            self.Gs = self.G[:, free] * s
+            with np.errstate(over="ignore"):  # refused in _normalise_task_scale
+                self.Gs = self.G[:, free] * s
             self.lo_x = self.lo[free] / s
             self.hi_x = self.hi[free] / s
             self.xp = self.preferred[free] / s
@@ -338,7 +346,8 @@ class AllocationProblem:
                 fixed = _ZEROS[self.n] = np.zeros(self.n)
                 fixed.setflags(write=False)
             s = self.force_scale
-            self.Gs = self.G * s
+            with np.errstate(over="ignore"):  # refused in _normalise_task_scale
+                self.Gs = self.G * s
             self.lo_x = self.lo / s
             self.hi_x = self.hi / s
             self.xp = self.preferred / s
@@ -348,6 +357,7 @@ class AllocationProblem:
         self.free = free
         self.fixed_forces = fixed
         self.scale_x = s
+        self._normalise_task_scale()
         Gs2 = self.Gs * self.Gs
         h_ref = float(self.row_weights @ Gs2.sum(axis=1)) / free.size if free.size else 0.0
         self.h_ref = h_ref if h_ref > 0 else 1.0
@@ -360,6 +370,55 @@ class AllocationProblem:
         #: True when some preferred force is non-zero.
         self.has_preferred = bool(self.xp.any())
 
+    def _normalise_task_scale(self) -> None:
+        """Divide :attr:`Gs` and the targets by a power of two near ``max |Gs|`` (exact).
+
+        The QPs square the task rows: rows of 1e-170 would underflow to 0 and rows of 1e200
+        overflow, whatever the target. After this the largest entry of :attr:`Gs` is in [0.5, 1)
+        and :attr:`ts` holds the targets divided by the same power of two, so every task scale
+        representable in floating point solves alike. Refused (``ValidationError``): a task
+        matrix whose product with the force scale overflows, and targets more than
+        :data:`TARGET_RANGE` times what the strongest force at its scale produces.
+        """
+        Gs = self.Gs
+        top = float(np.abs(Gs).max()) if Gs.size else 0.0
+        if not np.isfinite(top):
+            raise ValidationError(
+                "tasks: G",
+                "task rows whose product with the force scale (N) is a finite float",
+                Described(f"max |G_ij s_j| overflows (force scale up to "
+                          f"{float(self.force_scale.max()):g} N)"),
+                "Express the task in other units or the forces in a smaller scale.",
+            )
+        if top == 0.0:
+            self.task_exponent = 0
+            self.ts = self.target
+            return
+        exponent = int(np.frexp(top)[1])
+        self.task_exponent = exponent
+        self.Gs = np.ldexp(Gs, -exponent)
+        ts = np.ldexp(self.target, -exponent)
+        worst = float(np.abs(ts).max()) if ts.size else 0.0
+        if not worst <= TARGET_RANGE:
+            row = int(np.argmax(np.abs(ts)))
+            name = self._task_of_row(row)
+            raise ValidationError(
+                f"task {name!r}: target",
+                f"at most {TARGET_RANGE:g} times max |G_ij s_j| = {top:.3g} (what the strongest "
+                "force at its scale produces)",
+                float(self.target[row]),
+                "No admissible force comes anywhere near it: check the task's units.",
+            )
+        self.ts = ts
+
+    def _task_of_row(self, row: int) -> str:
+        ordered = sorted(self.tasks, key=lambda task: task.priority)
+        for task in ordered:
+            if row < task.n_rows:
+                return task.name
+            row -= task.n_rows
+        return ordered[-1].name
+
     def _normalise(self) -> tuple[Array, Array, Array]:
         """Rows normalised for equality bands (``held``, ``Gn``, ``tn``), computed on demand.
 
@@ -370,7 +429,7 @@ class AllocationProblem:
             top = float(norms.max()) if norms.size else 0.0
             held = norms > 1e-12 * top if top > 0 else np.zeros(norms.shape, dtype=bool)
             safe = np.where(held, norms, 1.0)
-            self._normalised = (held, self.Gs / safe[:, None], self.target / safe)
+            self._normalised = (held, self.Gs / safe[:, None], self.ts / safe)
         return self._normalised
 
     @property
@@ -443,6 +502,9 @@ class AllocationProblem:
         names = ", ".join(f"{t.name}(p{t.priority})" for t in self.tasks)
         return f"AllocationProblem(n={self.n}, tasks=[{names}])"
 
+
+#: Largest target accepted, relative to max |G_ij s_j| (see _normalise_task_scale).
+TARGET_RANGE = 1e100
 
 #: shared index and zero arrays per size (read-only)
 _ALL: dict[int, NDArray[np.intp]] = {}

@@ -156,7 +156,7 @@ class PrioritisedQP(BackendAllocator):
         if not self.need_key:
             return ConvexSolution(x, (), names)
         top = problem.level_rows[0]
-        r = problem.Gs[top] @ x - problem.target[top]
+        r = problem.Gs[top] @ x - problem.ts[top]
         key = (
             float(problem.row_weights[top] @ (r * r)),
             objective_value(problem, x, factors, self.effort),

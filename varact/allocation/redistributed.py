@@ -47,7 +47,7 @@ class Redistributed(Allocator):
         start = perf_counter()
         root = np.sqrt(priority_row_factors(problem, self.gamma))
         A = problem.Gs * root[:, None]
-        b = problem.target * root
+        b = problem.ts * root
         lo, hi = problem.lo_x, problem.hi_x
         nx = A.shape[1]
         x = np.zeros(nx)

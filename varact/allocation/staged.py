@@ -187,7 +187,7 @@ def _negligible_target(problem: AllocationProblem, tol: float) -> NDArray[np.boo
     The scale of a row of level ``j`` is the largest row norm of the problem or the largest
     target of level ``j``, whichever is larger.
     """
-    t = np.abs(problem.target)
+    t = np.abs(problem.ts)
     top = float(np.sqrt(problem.row_norms_squared.max(initial=0.0)))
     scale = np.empty_like(t)
     for rows in problem.level_rows:
@@ -215,7 +215,7 @@ def _residual_qp(problem, rows, reg, hard, goals, width, lo_x, hi_x, description
     inv = 1.0 / level if level > 0 else 1.0
     H *= inv
     H[np.diag_indices(nx)] += reg
-    h = -(Gw.T @ problem.target[rows]) * inv
+    h = -(Gw.T @ problem.ts[rows]) * inv
     C, cl, cu = _bands(problem, hard, goals, width, nx)
     return QPData(H, h, lo_x, hi_x, C, cl, cu, nx, description=description)
 
