@@ -69,6 +69,12 @@ def as_finite_array(
         total = float(value.sum())
         if total - total == 0.0:
             return value
+    if np.iscomplexobj(value):  # asarray(dtype=float) would silently drop the imaginary part
+        complex_array = np.asarray(value)
+        if (complex_array.imag != 0).any():
+            raise ValidationError(name, "an array of real numbers", value,
+                                  "Complex values have no meaning here: pass real ones.")
+        value = complex_array.real
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

@@ -10,12 +10,18 @@ control steps and only update its data (the fast path): ``daqp`` (a ``daqp.Model
 shape, warm-started from the previous active set) and ``proxsuite`` (a dense ProxQP object per
 shape). Every other name goes through :func:`qpsolvers.solve_qp`.
 
-Accuracy
---------
-Active-set solvers (daqp, quadprog) are exact on these problems. First-order and interior-point
-solvers are run with tight tolerances (see :data:`BACKEND_SETTINGS`); the accuracy they reach on
-the allocation test suite is :data:`BACKEND_ACCURACY` (relative, on forces and objective), which
-is what the tests check, in the way qpsolvers documents a tolerance per solver.
+Accuracy and budgets
+--------------------
+Active-set solvers (daqp, quadprog; :data:`EXACT_BACKENDS`) are exact on these problems.
+First-order and interior-point solvers (osqp, proxqp / proxsuite, clarabel, ...) are
+*approximate*: they are run with tight tolerances but under a work budget suited to a control
+step (:data:`BACKEND_SETTINGS`: iteration and time limits), so they may stop early. Their
+answers are therefore never taken on trust: the constrained allocators check every returned
+point (bounds, constraints and, for an approximate backend, the KKT conditions, see
+:mod:`varact.allocation.solution_check`) and hand a rejected QP to quadprog (the notes say so).
+:func:`backend_facts` lists which backend is which (``varact list`` prints it); the accuracy
+reached on the allocation test suite is :data:`BACKEND_ACCURACY` (relative, on forces and
+objective), in the way qpsolvers documents a tolerance per solver.
 
 Strict hierarchies (``hqp``, ``qp(path="hard")``) hold levels as thin equality bands. DAQP and
 quadprog solve these exactly (quadprog is also the "second opinion" when DAQP wrongly calls a
@@ -52,7 +58,10 @@ from varact.errors import SolverError, ValidationError
 
 __all__ = [
     "BACKEND_ACCURACY",
+    "BACKEND_BUDGET",
     "BACKEND_SETTINGS",
+    "EXACT_BACKENDS",
+    "BackendFacts",
     "BackendSolution",
     "DaqpBackend",
     "ProxsuiteBackend",
@@ -60,6 +69,7 @@ __all__ = [
     "QpsolversBackend",
     "QuadprogBackend",
     "available_backends",
+    "backend_facts",
     "make_backend",
 ]
 
@@ -78,16 +88,56 @@ BACKEND_SETTINGS: dict[str, dict[str, Any]] = {
     "osqp": {
         "eps_abs": 1e-10,
         "eps_rel": 1e-10,
-        "max_iter": 200000,
+        "max_iter": 4000,
+        "time_limit": 0.01,
         "polishing": True,
         "verbose": False,
     },
-    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": 1000},
-    "clarabel": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12},
+    "clarabel": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12,
+                 "max_iter": 50, "time_limit": 0.01},
     "highs": {"time_limit": 0.05},
     "quadprog": {},
     "daqp": {},
 }
+
+#: Backends exact on these QPs (active-set methods). Every other one is approximate.
+EXACT_BACKENDS = frozenset({"daqp", "quadprog", "highs", "qpoases"})
+
+#: The work budget of each backend per QP, in words (see the adapters' settings).
+BACKEND_BUDGET: dict[str, str] = {
+    "daqp": "active set, 1000 iterations",
+    "quadprog": "dual active set, runs to completion (tiny dense QPs)",
+    "proxsuite": "1000 outer x 100 inner iterations (ProxQP dense, warm-started)",
+    "proxqp": "1000 outer x 100 inner iterations (ProxQP dense)",
+    "osqp": "4000 iterations or 10 ms, then polishing",
+    "clarabel": "50 iterations or 10 ms",
+    "highs": "50 ms",
+}
+
+
+@dataclass(frozen=True)
+class BackendFacts:
+    """What one backend is: exact or approximate, its work budget, its tested accuracy."""
+
+    name: str
+    exact: bool
+    budget: str
+    accuracy: float | None
+
+    def describe(self) -> str:
+        """A short description, e.g. ``"osqp (approximate, 4000 iterations or 10 ms, ...)"``."""
+        kind = "exact" if self.exact else "approximate"
+        accuracy = "" if self.accuracy is None else f", tested to {self.accuracy:g} relative"
+        return f"{self.name} ({kind}: {self.budget}{accuracy})"
+
+
+def backend_facts() -> list[BackendFacts]:
+    """Return the :class:`BackendFacts` of every installed backend (:func:`available_backends`)."""
+    return [
+        BackendFacts(name, name in EXACT_BACKENDS, BACKEND_BUDGET.get(name, "solver defaults"),
+                     BACKEND_ACCURACY.get(name))
+        for name in available_backends()
+    ]
 
 #: Relative accuracy each backend is tested to on the allocation suite.
 BACKEND_ACCURACY: dict[str, float] = {
@@ -129,6 +179,8 @@ class QPBackend(Protocol):
 
     name: str
     min_regularisation: float
+    #: True for an exact (active-set) backend; an approximate one's points get a KKT check
+    exact: bool
 
     def solve(
         self,
@@ -206,6 +258,7 @@ class DaqpBackend:
     name = "daqp"
     #: smallest relative regularisation this backend solves reliably (hqp residual stages)
     min_regularisation = 0.0
+    exact = True
 
     def __init__(
         self, primal_tol: float = 1e-10, iter_limit: int = 1000, warm_start: bool = True
@@ -265,6 +318,7 @@ class QuadprogBackend:
 
     name = "quadprog"
     min_regularisation = 0.0
+    exact = True
 
     def __init__(self) -> None:
         import quadprog
@@ -286,12 +340,16 @@ class QuadprogBackend:
             if fu.any():
                 blocks.append(-matrix[fu])
                 rhs.append(-upper[fu])
-        if blocks:
-            Cq = np.vstack(blocks).T
-            bq = np.concatenate(rhs)
-        else:
-            Cq = np.zeros((ny, 0))
-            bq = np.zeros(0)
+        if not blocks:
+            # no finite bound and no row: the unconstrained minimiser (quadprog cannot take an
+            # empty constraint matrix)
+            try:
+                x = np.linalg.solve(H, -h)
+            except np.linalg.LinAlgError:
+                return BackendSolution(None, "failed")
+            return BackendSolution(x, "optimal", 0)
+        Cq = np.vstack(blocks).T
+        bq = np.concatenate(rhs)
         try:
             x, *_rest, iterations, _lagr, _act = self._solve(H, -h, Cq, bq, 0)
         except ValueError as exc:
@@ -305,16 +363,22 @@ class QuadprogBackend:
 class ProxsuiteBackend:
     """ProxQP dense objects kept between calls (one per shape), warm-started.
 
+    ``"proxqp"`` is the same adapter without the warm start (the functional ``dense.solve``
+    qpsolvers would call cannot bound the inner iterations, which then run for seconds).
+
     Parameters
     ----------
     eps_abs, eps_rel
         Stopping tolerances (tight by default: see the module docstring).
     max_iter, max_iter_in
         Outer and inner iteration limits (bounded: see ``__init__``).
+    warm_start
+        Start from the previous result of the same shape.
     """
 
     name = "proxsuite"
     min_regularisation = 1e-5
+    exact = False
 
     def __init__(
         self,
@@ -322,6 +386,7 @@ class ProxsuiteBackend:
         eps_rel: float = 0.0,
         max_iter: int = 1000,
         max_iter_in: int = 100,
+        warm_start: bool = True,
     ):
         import proxsuite
 
@@ -330,6 +395,7 @@ class ProxsuiteBackend:
         self.eps_abs = float(eps_abs)
         self.eps_rel = float(eps_rel)
         self.max_iter = int(max_iter)
+        self.warm_start = bool(warm_start)
         # proxsuite 0.8.0 can run millions of inner iterations (seconds) on a warm-started
         # degenerate update unless the inner loop is bounded too
         self.max_iter_in = int(max_iter_in)
@@ -365,7 +431,10 @@ class ProxsuiteBackend:
             qp.init(*data)
             qp.solve()
             # only now is warm start from the previous result safe (proxsuite 0.8.0 crash)
-            qp.settings.initial_guess = self._proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            if self.warm_start:
+                qp.settings.initial_guess = (
+                    self._proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+                )
             self._objects[key] = qp
         else:
             qp.update(*data, update_preconditioner=True)
@@ -429,7 +498,8 @@ class QpsolversBackend:
             )
         self._qpsolvers = qpsolvers
         self.name = solver
-        self.min_regularisation = 0.0 if solver in ("daqp", "quadprog") else 1e-5
+        self.exact = solver in EXACT_BACKENDS
+        self.min_regularisation = 0.0 if self.exact else 1e-5
         self.settings = {**BACKEND_SETTINGS.get(solver, {}), **settings}
         self._sparse = solver in qpsolvers.sparse_solvers and solver not in qpsolvers.dense_solvers
 
@@ -468,10 +538,21 @@ class QpsolversBackend:
         return BackendSolution(None, "failed")
 
 
+class ProxqpBackend(ProxsuiteBackend):
+    """``"proxqp"``: the ProxQP adapter without warm start (see :class:`ProxsuiteBackend`)."""
+
+    name = "proxqp"
+
+    def __init__(self, eps_abs: float = 1e-10, eps_rel: float = 0.0, max_iter: int = 1000,
+                 max_iter_in: int = 100):
+        super().__init__(eps_abs, eps_rel, max_iter, max_iter_in, warm_start=False)
+
+
 _NATIVE = {
     "daqp": DaqpBackend,
     "quadprog": QuadprogBackend,
     "proxsuite": ProxsuiteBackend,
+    "proxqp": ProxqpBackend,
 }
 
 
@@ -482,19 +563,23 @@ def available_backends() -> list[str]:
     names = set(qpsolvers.available_solvers) | set(_NATIVE)
     if "proxqp" not in qpsolvers.available_solvers:
         names.discard("proxsuite")
+        names.discard("proxqp")
     return sorted(names)
 
 
 def make_backend(solver: str, **settings: Any) -> QPBackend:
     """Build the backend for ``solver``.
 
-    ``"daqp"``, ``"quadprog"`` and ``"proxsuite"`` get the native adapters (persistent objects
-    for daqp and proxsuite); any other installed qpsolvers name goes through qpsolvers.
+    ``"daqp"``, ``"quadprog"``, ``"proxsuite"`` and ``"proxqp"`` get the native adapters
+    (persistent objects for daqp and ProxQP); any other installed qpsolvers name goes through
+    qpsolvers. The settings are tried once on a one-variable QP, so that a setting the solver
+    does not know (or a bad value) is refused here rather than failing at every control step.
 
     Raises
     ------
     ValidationError
-        Unknown or uninstalled solver; the message lists the installed ones.
+        Unknown or uninstalled solver (the message lists the installed ones), or a setting the
+        solver refuses (named).
     """
     if not isinstance(solver, str):
         raise ValidationError("solver", "a solver name (str)", solver)
@@ -506,12 +591,37 @@ def make_backend(solver: str, **settings: Any) -> QPBackend:
             solver,
             "Check the spelling, or install the solver's Python package.",
         )
+    problem = _probe_failure(solver, settings)
+    if problem is not None:
+        bad = [key for key in settings if _probe_failure(solver, {key: settings[key]})]
+        key = bad[0] if bad else None
+        raise ValidationError(
+            f"solver_options[{key!r}]" if key else "solver_options",
+            f"a setting the {solver} backend accepts",
+            settings[key] if key else settings,
+            f"{solver} refused it: {problem}",
+        )
+    return _build(solver, settings)
+
+
+def _build(solver: str, settings: dict[str, Any]) -> QPBackend:
     native = _NATIVE.get(solver)
-    if native is not None:
-        try:
-            return native(**settings)
-        except TypeError as exc:
-            raise ValidationError(
-                f"solver {solver!r} settings", "valid settings", settings
-            ) from exc
-    return QpsolversBackend(solver, **settings)
+    return native(**settings) if native is not None else QpsolversBackend(solver, **settings)
+
+
+def _probe_failure(solver: str, settings: dict[str, Any]) -> str | None:
+    """Build ``solver`` with ``settings`` and solve ``min 0.5 y^2 - y, -2 <= y <= 2`` once.
+
+    Returns None when that works (y = 1), else what went wrong.
+    """
+    try:
+        backend = _build(solver, settings)
+        one = np.ones(1)
+        solution = backend.solve(np.eye(1), -one, -2 * one, 2 * one, np.zeros((0, 1)),
+                                 np.zeros(0), np.zeros(0))
+    except Exception as exc:  # any failure here is the settings' fault
+        text = str(exc).splitlines()[0] if str(exc) else ""
+        return f"{type(exc).__name__}: {text}"[:200]
+    if not solution.ok or abs(float(solution.x[0]) - 1.0) > 1e-3:
+        return f"a one-variable test QP gave {solution.status}"
+    return None

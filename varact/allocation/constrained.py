@@ -296,6 +296,28 @@ class ConstrainedAllocator(Allocator):
         )
 
 
+def band_option(band: object) -> float:
+    """The ``band`` option of ``qp`` / ``hqp``: a finite half-width in (0, 0.1] (row units)."""
+    value = as_finite_float("band", band)
+    if not 0.0 < value <= 0.1:
+        raise ValidationError(
+            "band", "an equality band half-width in (0, 0.1] (normalised row units)", band,
+            "The default 1e-8 is a round-off tolerance; a band of 0 cannot absorb round-off.",
+        )
+    return value
+
+
+def reg_option(reg: object) -> float:
+    """The ``reg`` option of ``hqp``: a relative regularisation in [0, 1e-2]."""
+    value = as_finite_float("reg", reg)
+    if not 0.0 <= value <= 1e-2:
+        raise ValidationError(
+            "reg", "a relative regularisation in [0, 0.01] (default 1e-8)", reg,
+            "It only makes the residual stages' solutions unique; larger values bias them.",
+        )
+    return value
+
+
 def _rejection(backend, qp: QPData, y) -> str | None:
     """Why the point ``y`` a backend returned for ``qp`` is not acceptable, or None."""
     worst = violation(y, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)

@@ -19,8 +19,13 @@ from typing import Any
 
 import numpy as np
 
-from varact._validation import as_finite_float
-from varact.allocation.constrained import BackendAllocator, ConvexSolution, SolveFailed
+from varact.allocation.constrained import (
+    BackendAllocator,
+    ConvexSolution,
+    SolveFailed,
+    band_option,
+    reg_option,
+)
 from varact.allocation.formulation import QPData, build_qp, objective_value
 from varact.allocation.problem import AllocationProblem
 from varact.allocation.staged import solve_staged
@@ -62,8 +67,8 @@ class HierarchicalQP(BackendAllocator):
     ) -> None:
         super().__init__(solver, solver_options, effort=effort, dead_zones=dead_zones,
                          max_nodes=max_nodes)
-        self.band = as_finite_float("band", band)
-        self.reg = as_finite_float("reg", reg)
+        self.band = band_option(band)
+        self.reg = reg_option(reg)
     def build(self, problem: AllocationProblem) -> QPData:
         """Return the optimistic QP: every level as an equality band, minimise the effort."""
         rows = np.flatnonzero(problem.held)

@@ -31,7 +31,12 @@ from typing import Any
 import numpy as np
 
 from varact._validation import as_finite_float
-from varact.allocation.constrained import BackendAllocator, ConvexSolution, SolveFailed
+from varact.allocation.constrained import (
+    BackendAllocator,
+    ConvexSolution,
+    SolveFailed,
+    band_option,
+)
 from varact.allocation.formulation import (
     QPData,
     build_qp,
@@ -89,7 +94,7 @@ class PrioritisedQP(BackendAllocator):
         if path not in ("weighted", "hard"):
             raise ValidationError("path", "'weighted' or 'hard'", path)
         self.path = path
-        self.band = as_finite_float("band", band)
+        self.band = band_option(band)
     def factors(self, problem: AllocationProblem) -> np.ndarray:
         """Row factors of the weighted objective (0 on priority-1 rows when ``path="hard"``)."""
         cached = self._factors

@@ -39,15 +39,27 @@ def violation(y: Array, lo: Array, hi: Array, C: Array, cl: Array, cu: Array) ->
     """
     if not np.isfinite(y).all():
         return float("inf")
-    worst = 0.0
-    if y.size:
-        worst = float(max(np.max((lo - y) / (1.0 + np.abs(lo)), initial=0.0),
-                          np.max((y - hi) / (1.0 + np.abs(hi)), initial=0.0)))
+    worst = max(_below(y, lo), _below(-y, -hi))
     if C.shape[0]:
         v = C @ y
-        worst = max(worst, float(np.max((cl - v) / (1.0 + np.abs(cl)), initial=0.0)),
-                    float(np.max((v - cu) / (1.0 + np.abs(cu)), initial=0.0)))
+        worst = max(worst, _below(v, cl), _below(-v, -cu))
     return worst
+
+
+def _below(value: Array, bound: Array) -> float:
+    """Largest relative amount by which ``value`` lies below a finite ``bound`` (>= 0)."""
+    finite = np.isfinite(bound)
+    if not finite.any():
+        return 0.0
+    b = bound[finite]
+    return float(np.max((b - value[finite]) / (1.0 + np.abs(b)), initial=0.0))
+
+
+def _active(value: Array, bound: Array) -> NDArray[np.bool_]:
+    """``value`` within :data:`ACTIVE_TOL` of a finite lower ``bound``."""
+    with np.errstate(invalid="ignore"):
+        near = value - bound <= ACTIVE_TOL * (1.0 + np.abs(bound))
+    return near & np.isfinite(bound)
 
 
 def kkt_residual(
@@ -66,16 +78,16 @@ def kkt_residual(
     grad = H @ y + h
     columns = []
     eye = np.eye(n)
-    at_lo = y - lo <= ACTIVE_TOL * (1.0 + np.abs(lo))
-    at_hi = hi - y <= ACTIVE_TOL * (1.0 + np.abs(hi))
+    at_lo = _active(y, lo)
+    at_hi = _active(-y, -hi)
     if at_lo.any():
         columns.append(eye[:, at_lo])  # grad = +lambda e_i at a lower bound
     if at_hi.any():
         columns.append(-eye[:, at_hi])
     if C.shape[0]:
         v = C @ y
-        low = v - cl <= ACTIVE_TOL * (1.0 + np.abs(cl))
-        high = cu - v <= ACTIVE_TOL * (1.0 + np.abs(cu))
+        low = _active(v, cl)
+        high = _active(-v, -cu)
         if low.any():
             columns.append(C[low].T)
         if high.any():
