@@ -2,8 +2,11 @@
 
 Forces from :class:`~varact.allocation.pinv_zeta.PinvZeta` are clipped to the effective bounds
 (saturation and rate limit); a force left inside its dead zone is moved to the nearest admissible
-value (0 or the edge of the zone). Nothing is redistributed, so the tasks are generally missed
-when a force saturates.
+value (0 or the edge of the zone). A lost thruster (``d_i = 0``) is commanded exactly what the
+constrained allocators command it: 0, or the admissible value nearest to 0 when its rate-limit
+window excludes 0 (the pseudo-inverse of a near-singular matrix can give its zero column a
+round-off command of thousands of newtons). Nothing is redistributed, so the tasks are generally
+missed when a force saturates.
 """
 
 from __future__ import annotations
@@ -42,6 +45,9 @@ class PinvClip(Allocator):
         forces = np.minimum(np.maximum(raw.forces, problem.lo), problem.hi)
         if problem.dead_zones.any():
             forces = respect_dead_zones(problem, forces)
+        lost = problem.lost
+        if lost.any():
+            forces[lost] = problem.fixed_forces[lost]
         return AllocationResult(
             forces,
             problem,
