@@ -27,7 +27,12 @@ from varact.allocation.fallback import fallback_forces
 from varact.allocation.formulation import QPData
 from varact.allocation.problem import AllocationProblem
 from varact.allocation.result import AllocationResult, Status
-from varact.allocation.solution_check import FEASIBILITY_TOL, KKT_TOL, kkt_residual, violation
+from varact.allocation.solution_check import (
+    FEASIBILITY_TOL,
+    KKT_TOL,
+    suboptimality_bound,
+    violation,
+)
 from varact.errors import SolverError, ValidationError
 
 __all__ = ["ConstrainedAllocator", "ConvexSolution", "SolveFailed", "snap"]
@@ -138,7 +143,8 @@ class ConstrainedAllocator(Allocator):
                 self.prepared = qp
         if qp.lo is not lo_x or qp.hi is not hi_x:
             lo, hi = qp.y_bounds(lo_x, hi_x)
-            qp = QPData(qp.H, qp.h, lo, hi, qp.C, qp.cl, qp.cu, qp.nx, qp.split, qp.description)
+            qp = QPData(qp.H, qp.h, lo, hi, qp.C, qp.cl, qp.cu, qp.nx, qp.split, qp.description,
+                        qp.offset)
         self._build_time += perf_counter() - start
         return qp
 
@@ -188,9 +194,15 @@ class ConstrainedAllocator(Allocator):
         finally:
             self._solve_time += perf_counter() - start
         self._solves += 1
+        exact = getattr(backend, "exact", True)
         if solution.x is None:
-            return solution
-        reason = _rejection(backend, qp, solution.x)
+            if exact:
+                return solution
+            # an approximate backend stopped by its budget (or wrongly calling a stage
+            # infeasible): the exact second opinion decides
+            reason = f"{solution.status} within its budget"
+        else:
+            reason = _rejection(backend, qp, solution.x)
         if reason is None:
             return solution
         self.rejected[backend.name] += 1
@@ -324,9 +336,12 @@ def _rejection(backend, qp: QPData, y) -> str | None:
     if worst > FEASIBILITY_TOL:
         return f"violates its bounds or constraints by {worst:.1e}"
     if not getattr(backend, "exact", True):
-        residual = kkt_residual(qp.H, qp.h, y, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
-        if residual > KKT_TOL:
-            return f"KKT residual {residual:.1e} > {KKT_TOL:g}"
+        excess = suboptimality_bound(qp.H, qp.h, y, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
+        value = 0.5 * float(y @ qp.H @ y) + float(qp.h @ y) + qp.offset
+        scale = max(value, 1e-14 * (1.0 + abs(qp.offset)))
+        if not excess <= KKT_TOL * scale:
+            return (f"KKT conditions: objective may exceed the optimum by {excess / scale:.1e} "
+                    f"relative > {KKT_TOL:g}")
     return None
 
 

@@ -57,6 +57,10 @@ class QPData:
         ``x[split[j]]``.
     description : str
         What the QP is (allocator, stage).
+    offset : float
+        The constant the solver objective leaves out: ``0.5 y'Hy + h'y + offset`` is the
+        objective's value in the solver's units (>= 0), against which the solution check
+        measures an approximate backend's suboptimality.
     """
 
     H: Array
@@ -69,6 +73,7 @@ class QPData:
     nx: int
     split: NDArray[np.intp] = field(default_factory=lambda: _NO_SPLIT)
     description: str = ""
+    offset: float = 0.0
 
     def x_from_y(self, y: Array) -> Array:
         """Return the scaled forces ``x`` for a solver solution ``y``."""
@@ -194,8 +199,11 @@ def build_qp(
     else:
         C = _no_rows(nx)
         cl = cu = _EMPTY
+    offset = 0.5 * inv * float(row_factors @ (t * t))
+    if problem.has_preferred:
+        offset += 0.5 * inv * mu * float(problem.e_x @ (problem.xp * problem.xp))
     if not problem.has_linear_effort:
-        return QPData(H, g, lo, hi, C, cl, cu, nx, _NO_SPLIT, description)
+        return QPData(H, g, lo, hi, C, cl, cu, nx, _NO_SPLIT, description, offset)
     c = problem.c_x
     split = np.flatnonzero(c > 0)
     ns = split.size
@@ -217,7 +225,7 @@ def build_qp(
     hy = np.concatenate((g, -g[split] + half_c))
     hy[split] += half_c
     Cy = np.hstack((C, -C[:, split])) if C.shape[0] else np.zeros((0, ny))
-    data = QPData(Hy, hy, lo, hi, Cy, cl, cu, nx, split, description)
+    data = QPData(Hy, hy, lo, hi, Cy, cl, cu, nx, split, description, offset)
     data.lo, data.hi = data.y_bounds(lo, hi)
     return data
 

@@ -7,9 +7,10 @@ returns a point that is feasible but far from optimal. Both checks work on the s
 unit norm), so their tolerances are relative.
 
 - :func:`violation`: largest violation of the bounds and of the general constraints;
-- :func:`kkt_residual`: the stationarity residual ``|H y + h - A_act' lambda|`` with the
-  multipliers of the (nearly) active constraints found by non-negative least squares, relative
-  to ``1 + |H y| + |h|``; 0 at an exact optimum, whatever the solver.
+- :func:`suboptimality_bound`: from the KKT conditions, a bound on how far the objective at a
+  point exceeds the minimum (the stationarity residual with the multipliers of the nearly
+  active constraints found by non-negative least squares, and their slacks); the allocators
+  compare it with the objective's own value (:attr:`QPData.offset` completes it).
 """
 
 from __future__ import annotations
@@ -18,14 +19,15 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import nnls
 
-__all__ = ["FEASIBILITY_TOL", "KKT_TOL", "kkt_residual", "violation"]
+__all__ = ["FEASIBILITY_TOL", "KKT_TOL", "suboptimality_bound", "violation"]
 
 Array = NDArray[np.float64]
 
 #: Largest bound or constraint violation accepted (scaled forces and normalised rows).
 FEASIBILITY_TOL = 1e-7
 
-#: Largest relative KKT (stationarity) residual accepted from an approximate backend.
+#: Largest relative excess of the objective over its minimum accepted from an approximate
+#: backend (as bounded by :func:`suboptimality_bound`).
 KKT_TOL = 1e-6
 
 #: A constraint within this distance of its bound counts as active in :func:`kkt_residual`.
@@ -62,39 +64,44 @@ def _active(value: Array, bound: Array) -> NDArray[np.bool_]:
     return near & np.isfinite(bound)
 
 
-def kkt_residual(
+def suboptimality_bound(
     H: Array, h: Array, y: Array, lo: Array, hi: Array, C: Array, cl: Array, cu: Array
 ) -> float:
-    """Return the relative stationarity residual of ``min 0.5 y'Hy + h'y`` at ``y``.
+    """Return a bound on how much ``0.5 y'Hy + h'y`` at the feasible ``y`` exceeds the minimum.
 
-    The gradient must be a non-negative combination of the outward normals of the constraints
-    active at ``y`` (within :data:`ACTIVE_TOL`); the best such combination is found by
-    non-negative least squares and the residual ``|grad - combination|`` is divided by
-    ``1 + |H y| + |h|``.
+    The gradient ``H y + h`` must be a non-negative combination of the outward normals of the
+    constraints active at ``y`` (within :data:`ACTIVE_TOL`); the best such combination
+    ``lambda`` is found by non-negative least squares, leaving the stationarity residual ``r``.
+    For a strongly convex QP (smallest eigenvalue ``m`` of ``H``) the excess is at most
+    ``|r|^2 / (2 m) + sum_i lambda_i s_i``, ``s_i`` the slack of the nearly active constraint
+    ``i``. 0 at an exact optimum, whatever the solver; ``inf`` when ``H`` is not positive
+    definite or ``y`` not finite.
     """
     if not np.isfinite(y).all():
         return float("inf")
     n = y.size
     grad = H @ y + h
     columns = []
+    slacks = []
     eye = np.eye(n)
-    at_lo = _active(y, lo)
-    at_hi = _active(-y, -hi)
-    if at_lo.any():
-        columns.append(eye[:, at_lo])  # grad = +lambda e_i at a lower bound
-    if at_hi.any():
-        columns.append(-eye[:, at_hi])
-    if C.shape[0]:
-        v = C @ y
-        low = _active(v, cl)
-        high = _active(-v, -cu)
-        if low.any():
-            columns.append(C[low].T)
-        if high.any():
-            columns.append(-C[high].T)
-    scale = 1.0 + float(np.linalg.norm(H @ y)) + float(np.linalg.norm(h))
+    for matrix, value, lower, upper in ((eye, y, lo, hi),
+                                        (C, C @ y if C.shape[0] else np.zeros(0), cl, cu)):
+        if not matrix.shape[0]:
+            continue
+        at_lo = _active(value, lower)
+        at_hi = _active(-value, -upper)
+        if at_lo.any():
+            columns.append(matrix[at_lo].T)  # grad = +lambda a_i at a lower bound
+            slacks.append(value[at_lo] - lower[at_lo])
+        if at_hi.any():
+            columns.append(-matrix[at_hi].T)
+            slacks.append(upper[at_hi] - value[at_hi])
+    smallest = float(np.linalg.eigvalsh(H)[0]) if n else 1.0
+    if not smallest > 0:
+        return float("inf")
     if not columns:
-        return float(np.linalg.norm(grad)) / scale
+        return float(grad @ grad) / (2 * smallest)
     M = np.hstack(columns)
-    _weights, residual = nnls(M, grad, maxiter=50 * M.shape[1])
-    return float(residual) / scale
+    weights, residual = nnls(M, grad, maxiter=50 * M.shape[1])
+    slack = np.maximum(np.concatenate(slacks), 0.0)
+    return float(residual) ** 2 / (2 * smallest) + float(weights @ slack)

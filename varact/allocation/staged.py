@@ -215,9 +215,11 @@ def _residual_qp(problem, rows, reg, hard, goals, width, lo_x, hi_x, description
     inv = 1.0 / level if level > 0 else 1.0
     H *= inv
     H[np.diag_indices(nx)] += reg
-    h = -(Gw.T @ problem.ts[rows]) * inv
+    t = problem.ts[rows]
+    h = -(Gw.T @ t) * inv
     C, cl, cu = _bands(problem, hard, goals, width, nx)
-    return QPData(H, h, lo_x, hi_x, C, cl, cu, nx, description=description)
+    offset = 0.5 * inv * float(problem.row_weights[rows] @ (t * t))
+    return QPData(H, h, lo_x, hi_x, C, cl, cu, nx, description=description, offset=offset)
 
 
 def _band_qp(problem, hard, goals, width, lo_x, hi_x, description) -> QPData:

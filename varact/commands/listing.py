@@ -20,7 +20,12 @@ def run(args: argparse.Namespace) -> int:
     from varact.plant import PRESETS
 
     print("allocators:   " + ", ".join(allocation.available()))
-    print("QP backends:  " + ", ".join(allocation.available_backends()))
+    from varact.allocation.backends import backend_facts
+
+    facts = backend_facts()
+    print("QP backends:  " + ", ".join(f.name for f in facts))
+    for f in facts:  # exact (active set) or approximate (checked, quadprog when rejected)
+        print(f"  {f.describe()}")
     print("presets:      " + ", ".join(PRESETS))
     print("scenarios:")
     for name, path in bundled_scenarios().items():
