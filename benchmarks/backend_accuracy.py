@@ -77,7 +77,8 @@ def main(argv=None) -> int:
             rejected = sum(allocator.rejected.values())
             line = ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
             print(f"  {name:4s} {line}; points rejected {rejected}")
-            print(f"       time per allocation [ms] {quantiles(np.array(times) * 1e3, fmt='{:.2f}')}")
+            ms = quantiles(np.array(times) * 1e3, fmt="{:.2f}")
+            print(f"       time per allocation [ms] {ms}")
             if excess:
                 print(f"       J / J_ref - 1: {quantiles(excess)}; "
                       f"> 1e-3: {int((np.array(excess) > 1e-3).sum())}")

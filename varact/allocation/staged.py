@@ -159,6 +159,19 @@ def solve_staged(
             if direct.ok and np.abs(problem.Gn[rows] @ direct.x - target).max() <= attained_tol:
                 attained = True
                 x_last = direct.x
+        if not attained and reg > 0:
+            # unattainable: the regularisation biases the achieved residual by O(reg) against
+            # a residual that may itself be tiny; proximal steps (the regulariser centred on
+            # the last point) remove that bias
+            for _step in range(PROXIMAL_STEPS):
+                qp = timed(lambda hard=hard, goals=goals, rows=rows, j=j: _residual_qp(
+                    problem, rows, reg, hard, goals, band, lo_x, hi_x, f"level {j} proximal"))
+                qp.h = qp.h - reg * x_last
+                refined = run(qp)
+                if not refined.ok:
+                    break
+                x_last = refined.x
+            achieved = problem.Gn[rows] @ x_last
         if not attained and j not in unattained:
             unattained.append(j)
         # hold only rows independent of those already held: a dependent row's band is implied,
@@ -179,6 +192,10 @@ def solve_staged(
     if solution is None:
         return StagedOutcome(None, unattained, failed=True)
     return StagedOutcome(solution.x, sorted(unattained))
+
+
+#: Proximal refinements of an unattainable level's residual stage (see solve_staged).
+PROXIMAL_STEPS = 2
 
 
 def _negligible_target(problem: AllocationProblem, tol: float) -> NDArray[np.bool_]:
