@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from varact import allocation as al
 
 from .stress import effective_box, random_problem
 
 
+@pytest.mark.slow
 def test_lost_thrusters_get_no_command_over_random_problems():
     allocator = al.get("pinv-clip")
     worst = 0.0
