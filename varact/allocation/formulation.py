@@ -210,9 +210,10 @@ def build_qp(
     ny = nx + ns
     # half of each split force's effort curvature moves onto its two parts: at the optimum one
     # part is 0, so eps (p^2 + q^2) = eps x^2 and the QP is unchanged, but it is now strictly
-    # convex along p + q with curvature eps (relative to the effort, not a 1e-9 proximal)
-    eps = 0.5 * (mu * inv) * problem.e_x[split] + SPLIT_PROXIMAL
+    # convex along p + q with curvature eps (relative to the effort), not only the 1e-9 proximal
+    eps = 0.5 * (mu * inv) * problem.e_x[split]
     H[split, split] -= eps
+    eps = eps + SPLIT_PROXIMAL
     Hy = np.zeros((ny, ny))
     Hy[:nx, :nx] = H
     cross = -H[:, split]
