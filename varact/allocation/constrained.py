@@ -11,6 +11,7 @@ reduced scaled forces (:meth:`ConstrainedAllocator.convex`); this module adds
 from __future__ import annotations
 
 from abc import abstractmethod
+from collections import Counter
 from dataclasses import dataclass
 from time import perf_counter
 from typing import Any
@@ -26,6 +27,12 @@ from varact.allocation.fallback import fallback_forces
 from varact.allocation.formulation import QPData
 from varact.allocation.problem import AllocationProblem
 from varact.allocation.result import AllocationResult, Status
+from varact.allocation.solution_check import (
+    FEASIBILITY_TOL,
+    KKT_TOL,
+    suboptimality_bound,
+    violation,
+)
 from varact.errors import SolverError, ValidationError
 
 __all__ = ["ConstrainedAllocator", "ConvexSolution", "SolveFailed", "snap"]
@@ -109,6 +116,9 @@ class ConstrainedAllocator(Allocator):
         self._factors: tuple[AllocationProblem, Array] | None = None
         #: whether convex() must compute the objective key (only the dead-zone search needs it)
         self.need_key = True
+        #: points rejected by the solution check, per backend (see :meth:`run_backend`)
+        self.rejected: Counter[str] = Counter()
+        self._notes: list[str] = []
 
     # -------------------------------------------------------------- to implement
     @abstractmethod
@@ -133,7 +143,8 @@ class ConstrainedAllocator(Allocator):
                 self.prepared = qp
         if qp.lo is not lo_x or qp.hi is not hi_x:
             lo, hi = qp.y_bounds(lo_x, hi_x)
-            qp = QPData(qp.H, qp.h, lo, hi, qp.C, qp.cl, qp.cu, qp.nx, qp.split, qp.description)
+            qp = QPData(qp.H, qp.h, lo, hi, qp.C, qp.cl, qp.cu, qp.nx, qp.split, qp.description,
+                        qp.offset)
         self._build_time += perf_counter() - start
         return qp
 
@@ -150,13 +161,31 @@ class ConstrainedAllocator(Allocator):
         def second_opinion(qp: QPData) -> BackendSolution:
             if self._second is None:
                 self._second = QuadprogBackend()
+            if backend.name == "quadprog":
+                return BackendSolution(None, "failed")
             return self.run_backend(self._second, qp)
 
         run.second_opinion = second_opinion  # type: ignore[attr-defined]
         return run
 
     def run_backend(self, backend, qp: QPData) -> BackendSolution:
-        """Call ``backend`` on ``qp``, timing it and snapping the solution to the bounds."""
+        """Call ``backend`` on ``qp``, check the point, and snap it to the bounds.
+
+        A point outside the bounds or the constraints (beyond
+        :data:`~varact.allocation.solution_check.FEASIBILITY_TOL`) is never clipped into
+        place: it is rejected. So is, from an approximate backend (``backend.exact`` False), a
+        point whose KKT residual exceeds :data:`~varact.allocation.solution_check.KKT_TOL`.
+        A rejected point gets the exact second opinion (quadprog) on the same QP; the
+        rejection is counted in :attr:`rejected` and reported in the result's notes.
+        """
+        solution = self._solve_checked(backend, qp)
+        if solution.x is not None:
+            if self._exact_snap or qp.split.size > 0:
+                solution.x = qp.x_from_y(snap(solution.x, qp.lo, qp.hi))
+            # else: the guard in Allocator.allocate clips the forces to the bounds
+        return solution
+
+    def _solve_checked(self, backend, qp: QPData) -> BackendSolution:
         start = perf_counter()
         try:
             solution = backend.solve(qp.H, qp.h, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
@@ -165,11 +194,29 @@ class ConstrainedAllocator(Allocator):
         finally:
             self._solve_time += perf_counter() - start
         self._solves += 1
-        if solution.x is not None:
-            if self._exact_snap or qp.split.size > 0:
-                solution.x = qp.x_from_y(snap(solution.x, qp.lo, qp.hi))
-            # else: the guard in Allocator.allocate clips the forces to the bounds
-        return solution
+        exact = getattr(backend, "exact", True)
+        if solution.x is None:
+            if exact:
+                return solution
+            # an approximate backend stopped by its budget (or wrongly calling a stage
+            # infeasible): the exact second opinion decides
+            reason = f"{solution.status} within its budget"
+        else:
+            reason = _rejection(backend, qp, solution.x)
+        if reason is None:
+            return solution
+        self.rejected[backend.name] += 1
+        if backend.name == "quadprog":
+            self._notes.append(f"quadprog point rejected ({reason})")
+            return BackendSolution(None, "failed", solution.iterations)
+        if self._second is None:
+            self._second = QuadprogBackend()
+        second = self._solve_checked(self._second, qp)
+        if second.ok:
+            self._notes.append(
+                f"{backend.name} point rejected ({reason}): quadprog's solution used"
+            )
+        return second
 
     # -------------------------------------------------------------- solve
     def solve(self, problem: AllocationProblem) -> AllocationResult:  # noqa: D102
@@ -181,7 +228,7 @@ class ConstrainedAllocator(Allocator):
         self.need_key = use_bnb
         self.prepared = None  # a QP built once per problem, reused across dead-zone nodes
         self._factors = None  # per-call cache of the row factors (never reused across calls)
-        notes = list(problem.notes) if problem.notes else []
+        self._notes = notes = list(problem.notes) if problem.notes else []
         status = Status.OPTIMAL
         info: dict[str, object] = {}
         nx = problem.free.size
@@ -236,7 +283,7 @@ class ConstrainedAllocator(Allocator):
                 build_time=self._build_time,
                 solve_time=self._solve_time,
                 fallback=which,
-                notes=tuple(notes),
+                notes=tuple(dict.fromkeys(notes)),
                 info={"solves": self._solves, **info},
             )
         if solution.infeasible_tasks:
@@ -256,9 +303,46 @@ class ConstrainedAllocator(Allocator):
             build_time=self._build_time,
             solve_time=self._solve_time,
             infeasible_tasks=solution.infeasible_tasks,
-            notes=tuple(notes),
+            notes=tuple(dict.fromkeys(notes)),
             info=info,
         )
+
+
+def band_option(band: object) -> float:
+    """The ``band`` option of ``qp`` / ``hqp``: a finite half-width in (0, 0.1] (row units)."""
+    value = as_finite_float("band", band)
+    if not 0.0 < value <= 0.1:
+        raise ValidationError(
+            "band", "an equality band half-width in (0, 0.1] (normalised row units)", band,
+            "The default 1e-8 is a round-off tolerance; a band of 0 cannot absorb round-off.",
+        )
+    return value
+
+
+def reg_option(reg: object) -> float:
+    """The ``reg`` option of ``hqp``: a relative regularisation in [0, 1e-2]."""
+    value = as_finite_float("reg", reg)
+    if not 0.0 <= value <= 1e-2:
+        raise ValidationError(
+            "reg", "a relative regularisation in [0, 0.01] (default 1e-8)", reg,
+            "It only makes the residual stages' solutions unique; larger values bias them.",
+        )
+    return value
+
+
+def _rejection(backend, qp: QPData, y) -> str | None:
+    """Why the point ``y`` a backend returned for ``qp`` is not acceptable, or None."""
+    worst = violation(y, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
+    if worst > FEASIBILITY_TOL:
+        return f"violates its bounds or constraints by {worst:.1e}"
+    if not getattr(backend, "exact", True):
+        excess = suboptimality_bound(qp.H, qp.h, y, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
+        value = 0.5 * float(y @ qp.H @ y) + float(qp.h @ y) + qp.offset
+        scale = max(value, 1e-14 * (1.0 + abs(qp.offset)))
+        if not excess <= KKT_TOL * scale:
+            return (f"KKT conditions: objective may exceed the optimum by {excess / scale:.1e} "
+                    f"relative > {KKT_TOL:g}")
+    return None
 
 
 class BackendAllocator(ConstrainedAllocator):

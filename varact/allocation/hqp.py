@@ -19,8 +19,13 @@ from typing import Any
 
 import numpy as np
 
-from varact._validation import as_finite_float
-from varact.allocation.constrained import BackendAllocator, ConvexSolution, SolveFailed
+from varact.allocation.constrained import (
+    BackendAllocator,
+    ConvexSolution,
+    SolveFailed,
+    band_option,
+    reg_option,
+)
 from varact.allocation.formulation import QPData, build_qp, objective_value
 from varact.allocation.problem import AllocationProblem
 from varact.allocation.staged import solve_staged
@@ -62,8 +67,8 @@ class HierarchicalQP(BackendAllocator):
     ) -> None:
         super().__init__(solver, solver_options, effort=effort, dead_zones=dead_zones,
                          max_nodes=max_nodes)
-        self.band = as_finite_float("band", band)
-        self.reg = as_finite_float("reg", reg)
+        self.band = band_option(band)
+        self.reg = reg_option(reg)
     def build(self, problem: AllocationProblem) -> QPData:
         """Return the optimistic QP: every level as an equality band, minimise the effort."""
         rows = np.flatnonzero(problem.held)
@@ -102,8 +107,13 @@ class HierarchicalQP(BackendAllocator):
         )
         if not self.need_key:
             return ConvexSolution(x, (), names)
-        r = problem.Gs @ x - problem.target
+        r = problem.Gs @ x - problem.ts
         weighted = problem.row_weights * r * r
-        key = tuple(float(weighted[rows].sum()) for rows in problem.level_rows)
+        # an attained level counts 0: its residual is band round-off, which must not decide
+        # between dead-zone nodes (an unattained level's residual does)
+        key = tuple(
+            float(weighted[rows].sum()) if j in outcome.infeasible_levels else 0.0
+            for j, rows in enumerate(problem.level_rows)
+        )
         key += (objective_value(problem, x, zero, self.effort),)
         return ConvexSolution(x, key, names)
