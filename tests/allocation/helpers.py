@@ -65,13 +65,33 @@ def problems(draw, n_min=2, n_max=6, dead_zones=False, rate=False, lost=True, li
     return al.AllocationProblem(tasks, lower, upper, **kwargs)
 
 
-def h_ref(problem):
-    """Mean diagonal of the row-weighted task Hessian in scaled forces, over the free forces."""
+#: default relative effort of qp and wls
+EFFORT = 1e-8
+
+
+def h_ref(problem, factors=None):
+    """Effort curvature h_1 (documented in formulation.py), computed here independently.
+
+    The smallest curvature of one free scaled force in the priority-1 rows (weighted by the
+    row factors, or by the row weights when those are 0), floored at 1e-4 of the largest.
+    """
     free = ~problem.lost
     s = problem.force_scale[free]
-    Gs = problem.G[:, free] * s
-    value = float((problem.row_weights[:, None] * Gs**2).sum(axis=0).mean()) if free.any() else 0
-    return value if value > 0 else 1.0
+    top = [t for t in problem.tasks if t.priority == min(t.priority for t in problem.tasks)]
+    G1 = np.vstack([t.G for t in top])[:, free] * s
+    rows = sum(t.n_rows for t in top)
+    w = np.concatenate([t.weights for t in top])
+    if factors is not None and np.any(factors[:rows]):
+        w = np.asarray(factors[:rows], dtype=float)
+    elif factors is not None and np.max(factors) > 0:
+        w = w * np.max(factors)
+    curvature = w @ G1**2 if free.any() else np.zeros(0)
+    if not curvature.size or curvature.max() <= 0:
+        Gs = problem.G[:, free] * s
+        value = float((problem.row_weights[:, None] * Gs**2).sum(axis=0).mean()) if free.any() \
+            else 0.0
+        return value if value > 0 else 1.0
+    return max(float(curvature.min()), 1e-4 * float(curvature.max()))
 
 
 def weighted_factors(problem, gamma):
@@ -83,13 +103,13 @@ def weighted_factors(problem, gamma):
     return np.array(out)
 
 
-def objective(problem, f, gamma, effort=1e-3, factors=None):
+def objective(problem, f, gamma, effort=EFFORT, factors=None):
     """J(f) of the weighted QP, in force space (documented formula)."""
     rho = weighted_factors(problem, gamma) if factors is None else factors
     r = problem.G @ f - problem.target
     free = ~problem.lost
     s = problem.force_scale
-    mu = effort * h_ref(problem)
+    mu = effort * h_ref(problem, rho)
     dx = ((f - problem.preferred) / s)[free]
     return float(
         rho @ (r * r)
@@ -98,7 +118,7 @@ def objective(problem, f, gamma, effort=1e-3, factors=None):
     )
 
 
-def reference_qp(problem, gamma, effort=1e-3, lo=None, hi=None, factors=None):
+def reference_qp(problem, gamma, effort=EFFORT, lo=None, hi=None, factors=None):
     """Minimise J with quadprog over the free forces within [lo, hi] (no L1 term)."""
     assert not problem.effort_linear.any()
     rho = weighted_factors(problem, gamma) if factors is None else factors
@@ -107,7 +127,7 @@ def reference_qp(problem, gamma, effort=1e-3, lo=None, hi=None, factors=None):
     hi = problem.hi if hi is None else hi
     s = problem.force_scale[free]
     G = problem.G[:, free]
-    mu = effort * h_ref(problem)
+    mu = effort * h_ref(problem, rho)
     E = np.diag(mu * problem.effort_weight[free] / s**2)
     H = G.T @ (rho[:, None] * G) + E
     b = G.T @ (rho * problem.target) + E @ problem.preferred[free]
@@ -123,7 +143,7 @@ def reference_qp(problem, gamma, effort=1e-3, lo=None, hi=None, factors=None):
     return f
 
 
-def brute_force_dead_zones(problem, gamma, effort=1e-3):
+def brute_force_dead_zones(problem, gamma, effort=EFFORT):
     """Enumerate every {off, forward, reverse} combination; return the best J and forces."""
     pieces = []
     for i in range(problem.n):

@@ -13,6 +13,7 @@ from varact.allocation.backends import BACKEND_ACCURACY
 from .helpers import (
     ALL_BACKENDS,
     CONSTRAINED,
+    EFFORT,
     EXACT_BACKENDS,
     brute_force_dead_zones,
     objective,
@@ -117,14 +118,14 @@ def test_first_order_backends_within_their_documented_accuracy(solver, problem):
     )
 
 
-def kkt_residual(problem, f, gamma, effort=1e-3):
+def kkt_residual(problem, f, gamma, effort=EFFORT):
     """Projected-gradient residual of the weighted QP at f (0 at the optimum)."""
     from .helpers import h_ref, weighted_factors
 
     rho = weighted_factors(problem, gamma)
     free = ~problem.lost
     s = problem.force_scale
-    mu = effort * h_ref(problem)
+    mu = effort * h_ref(problem, rho)
     grad = 2 * problem.G.T @ (rho * (problem.G @ f - problem.target))
     grad += 2 * mu * problem.effort_weight * (f - problem.preferred) / s**2
     step = np.clip(f - grad * s**2, problem.lo, problem.hi) - f
@@ -160,9 +161,11 @@ def test_dead_zone_six_thrusters_brute_force():
         A = np.vstack([np.cos(a), np.sin(a), rng.uniform(-1, 1, n)])
         tasks = [al.Task("path", A[:2], rng.normal(size=2) * 0.5, 1), al.Task("o", A[2:], [0.2], 2)]
         problem = al.AllocationProblem(tasks, -np.ones(n), np.ones(n), dead_zones=np.full(n, 0.25))
-        result = al.get("qp", gamma=100.0).allocate(problem)
-        best, _ = brute_force_dead_zones(problem, 100.0)
-        assert objective(problem, result.forces, 100.0) == pytest.approx(best, rel=1e-6, abs=1e-12)
+        # a larger effort than the default: the quadprog reference needs a well-conditioned H
+        result = al.get("qp", gamma=100.0, effort=1e-4).allocate(problem)
+        best, _ = brute_force_dead_zones(problem, 100.0, effort=1e-4)
+        value = objective(problem, result.forces, 100.0, effort=1e-4)
+        assert value == pytest.approx(best, rel=1e-6, abs=1e-12)
 
 
 def test_dead_zone_work_limit_reported():
@@ -224,7 +227,7 @@ def test_linear_effort_matches_sign_enumeration():
 
     import quadprog
 
-    mu = 1e-3 * h_ref(problem)
+    mu = EFFORT * h_ref(problem)
     best = np.inf
     for signs in itertools.product((-1.0, 1.0), repeat=2):
         lo = problem.lo.copy()

@@ -110,7 +110,7 @@ def test_problem_from_tasks_builds_affine_map():
         effort="efficiency",
         effort_linear=0.1,
     )
-    np.testing.assert_allclose(eff.effort_weight, [4, 1, 1])
+    np.testing.assert_allclose(eff.effort_weight, [1, 1, 1])  # the rows carry d
     np.testing.assert_allclose(eff.effort_linear, [0.1, 0, 0])
     with pytest.raises(ValidationError, match="S"):
         al.problem_from_tasks(

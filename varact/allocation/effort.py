@@ -1,9 +1,13 @@
 """Effort weights that know thruster efficiency.
 
-A thruster with efficiency ``d_i`` produces ``d_i f_i`` of useful force for a command ``f_i``:
-per unit of useful force it costs ``1 / d_i`` times more than a healthy one. Two weights follow:
+A thruster with efficiency ``d_i`` produces ``d_i f_i`` of useful force for a command ``f_i``.
+The quadratic effort of the allocators prices the **commanded force** ``f_i`` (see
+:mod:`varact.allocation.formulation`), and the task rows carry ``d`` (``A = A' diag(d)``), so a
+uniform quadratic weight already makes a weak thruster's useful force cost ``1 / d_i^2`` times
+more: the efficiency is counted there, once. Two weights follow:
 
-- quadratic: ``effort_weight_i = min(1 / d_i^2, cap)``, so a weak thruster is used less;
+- quadratic: ``effort_weight_i = 1`` (an extra ``1 / d_i^2`` would count the efficiency twice,
+  ``1 / d^4`` per unit of useful force, and make the effort override a reachable path task);
 - linear (L1): ``effort_linear_i = linear * min(1 / d_i - 1, cap)``, the cost of the *wasted*
   part, zero for a healthy thruster. A positive L1 weight switches the weak thruster off
   (exactly 0) as soon as the others can do its work at a smaller total cost: the report's "turn a
@@ -36,7 +40,12 @@ def efficiency_effort(
     linear
         Scale of the L1 weight (dimensionless, relative to the forces' scale), >= 0.
     cap
-        Largest weight, >= 1.
+        Largest L1 factor ``1 / d_i - 1``, >= 1.
+
+    Returns
+    -------
+    effort_weight, effort_linear : ndarray
+        Ones (commanded force is priced, the rows carry ``d``), and the L1 weights.
     """
     d = as_finite_array("efficiency", efficiency)
     if d.ndim != 1 or (d < 0).any() or (d > 1).any():
@@ -47,6 +56,5 @@ def efficiency_effort(
         raise ValidationError("cap", "a value >= 1", cap)
     with np.errstate(divide="ignore"):
         inverse = np.where(d > 0, 1.0 / np.where(d > 0, d, 1.0), np.inf)
-    quadratic = np.minimum(inverse * inverse, cap)
     wasted = np.minimum(inverse - 1.0, cap)
-    return quadratic, linear * wasted
+    return np.ones_like(d), linear * wasted

@@ -6,9 +6,23 @@ removed, ``s`` the force scale, see :meth:`AllocationProblem._prepare_scaled`). 
     J(x) = sum_r rho_r (G_r x - t_r)^2  +  mu sum_i e_i (x_i - xp_i)^2  +  sum_i c_i |x_i|
 
 with ``rho_r`` a factor per task row (its weight times its level's priority weight), ``e`` the
-quadratic effort weights, ``c`` the linear (L1) effort weights and ``mu = effort * h_ref``, where
-``h_ref`` is the mean diagonal of the row-weighted task Hessian: the effort is *relative* to the
-tasks, so multiplying every task row and its target by a constant leaves the solution unchanged.
+quadratic effort weights, ``c`` the linear (L1) effort weights and ``mu = effort * h_1``.
+
+What the quadratic effort prices: the **commanded force**, once. The variables are commanded
+forces and the task rows already carry the efficiencies (``A = A' diag(d)``), so a uniform ``e``
+already makes a weak thruster's *useful* force ``d_i f_i`` cost ``1 / d_i^2`` times more; no
+further efficiency weight is applied (see :func:`~varact.allocation.efficiency_effort`).
+
+How it is normalised: against the **priority-1 block** (:func:`effort_curvature`). ``h_1`` is the
+smallest curvature ``rho_r``-weighted of one force in the most important level's rows,
+``min_i sum_{r in level 1} rho_r Gs_ri^2`` (floored at ``EFFORT_FLOOR`` times the largest, for
+forces that do not move the priority-1 task). So for *every* force the effort is at most
+``effort`` times its priority-1 curvature: the effort pulls a reachable priority-1 task off by
+about ``effort / sigma^2`` (relative; ``sigma`` the smallest singular value of the
+column-normalised priority-1 rows), whatever ``d`` is, and dropping a lower level (which changes
+nothing in the priority-1 block) never softens the levels that remain. With the default
+``effort = 1e-8`` of ``qp`` and ``wls`` a reachable path task is delivered to 1e-6 relative.
+Multiplying every task row and its target by a constant still leaves the solution unchanged.
 
 Hard rows (equalities of ``qp(path="hard")`` and of ``hqp``) become two-sided constraints on the
 normalised rows, ``|G_r x / |G_r| - t_r / |G_r|| <= band``.
@@ -27,11 +41,15 @@ from numpy.typing import NDArray
 
 from varact.allocation.problem import AllocationProblem
 
-__all__ = ["QPData", "build_qp", "objective_value", "priority_row_factors"]
+__all__ = ["QPData", "build_qp", "effort_curvature", "objective_value", "priority_row_factors"]
 
 Array = NDArray[np.float64]
 
 _NO_SPLIT = np.zeros(0, dtype=np.intp)  # shared, never written
+
+#: Smallest priority-1 curvature used for the effort scale, relative to the largest one (a force
+#: whose column in the priority-1 rows is (almost) zero would otherwise make the effort vanish).
+EFFORT_FLOOR = 1e-4
 
 #: Proximal weight on the split parts of an L1-weighted force (relative to the normalised H).
 SPLIT_PROXIMAL = 1e-9
@@ -132,6 +150,37 @@ def priority_row_factors(problem: AllocationProblem, gamma: float, levels=None) 
     return problem.row_weights * powers[problem.row_levels]
 
 
+def effort_curvature(problem: AllocationProblem, row_factors: Array) -> float:
+    """Return ``h_1``, the curvature the effort is relative to (``mu = effort * h_1``).
+
+    ``h_1 = max(min_i c_i, EFFORT_FLOOR * max_i c_i)`` with ``c_i = sum_r rho_r Gs_ri^2`` over
+    the rows of the most important level (the priority-1 block) and the free scaled forces.
+    When the priority-1 rows carry no factor (they are hard constraints, ``qp(path="hard")`` and
+    ``hqp``), ``rho_r`` is their row weight times the largest factor (1 if there is none), so
+    the effort has the same size relative to the priority-1 block in every mode.
+
+    Parameters
+    ----------
+    problem
+        The problem (its scaled form).
+    row_factors
+        ``rho_r`` per stacked task row.
+    """
+    top = problem.level_rows[0]
+    rows = problem.Gs[top]
+    factors = row_factors[top]
+    if not factors.any():
+        largest = float(row_factors.max()) if row_factors.size else 0.0
+        factors = problem.row_weights[top] * (largest if largest > 0 else 1.0)
+    if rows.shape[1] == 0:
+        return problem.h_ref
+    curvature = factors @ (rows * rows)
+    largest = float(curvature.max())
+    if not largest > 0:
+        return problem.h_ref
+    return max(float(curvature.min()), EFFORT_FLOOR * largest)
+
+
 def build_qp(
     problem: AllocationProblem,
     row_factors: Array,
@@ -153,7 +202,7 @@ def build_qp(
     row_factors
         ``rho_r`` per stacked task row (0 drops the row from the objective).
     effort
-        Relative effort weight (``mu = effort * h_ref``), > 0.
+        Relative effort weight (``mu = effort * h_1``, :func:`effort_curvature`), > 0.
     hard_rows, hard_targets
         Stacked-row indices held as equalities, and the values of the *normalised* rows
         ``G_r x / |G_r|`` they must take (default: the targets). Rows must be held
@@ -167,7 +216,7 @@ def build_qp(
     """
     Gs = problem.Gs
     t = problem.target
-    mu = effort * problem.h_ref
+    mu = effort * effort_curvature(problem, row_factors)
     Gw = Gs * row_factors[:, None]
     H = Gs.T @ Gw
     H[_diagonal(H.shape[0])] += mu * problem.e_x
@@ -216,6 +265,6 @@ def build_qp(
 def objective_value(problem: AllocationProblem, x: Array, row_factors: Array, effort: float):
     """Return :math:`J(x)` (module docstring) for reduced scaled forces ``x``."""
     r = problem.Gs @ x - problem.target
-    mu = effort * problem.h_ref
+    mu = effort * effort_curvature(problem, row_factors)
     dx = x - problem.xp
     return float(row_factors @ (r * r) + mu * (problem.e_x @ (dx * dx)) + problem.c_x @ np.abs(x))

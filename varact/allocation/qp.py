@@ -10,12 +10,13 @@ priority-1 tasks are equalities when attainable, and otherwise the closest attai
 (:mod:`varact.allocation.staged`). The effort (``effort > 0``) makes the solution unique and
 continuous in the data.
 
-Weighted mode trades: when the only thrusters able to do a task are weak and the effort knows
-it (``effort="efficiency"`` in :func:`~varact.allocation.problem_from_tasks`, weight
-``1 / d^2``), the effort's share of a weak thruster's cost grows like ``1 / d^4`` against its
-task contribution, and the QP may deliver less of a task the limits would allow (e.g. 110 of
-150 kN of sway with every tunnel thruster at d = 0.25, notebook 08). When the path task must be
-held whatever it costs, use ``path="hard"`` or the strict-priority ``hqp``.
+The effort prices commanded force once and is relative to the priority-1 block
+(:mod:`varact.allocation.formulation`): a priority-1 task the limits allow is delivered in full
+(to about ``effort`` relative, 1e-8 by default) for every ``d``, e.g. 150 of 150 kN of sway with
+every tunnel thruster of the supply vessel at d = 0.25 or 0.2 (notebook 08). What weighted mode
+still trades is between *levels*: when a lower level cannot be met together with the path task,
+it pulls the path task off by about ``1 / gamma`` relative; use ``path="hard"`` or the
+strict-priority ``hqp`` when that must not happen.
 
 Backends: ``solver="daqp"`` (default, a persistent ``daqp.Model`` updated between steps, warm-
 started from the previous active set), ``"quadprog"``, ``"proxsuite"`` (a persistent dense
@@ -57,7 +58,9 @@ class PrioritisedQP(BackendAllocator):
     path
         ``"weighted"`` or ``"hard"`` (priority-1 tasks as equalities when attainable).
     effort
-        Relative effort weight, > 0.
+        Effort weight relative to the priority-1 block, > 0 (the effort prices commanded force
+        and pulls a reachable priority-1 task off by about ``effort`` relative, see
+        :mod:`varact.allocation.formulation`; default 1e-8).
     dead_zones, max_nodes
         See :class:`~varact.allocation.constrained.ConstrainedAllocator`.
     band
@@ -74,7 +77,7 @@ class PrioritisedQP(BackendAllocator):
         solver: str = "daqp",
         gamma: float = 1e3,
         path: str = "weighted",
-        effort: float = 1e-3,
+        effort: float = 1e-8,
         dead_zones: str = "exact",
         max_nodes: int = 256,
         band: float = 1e-8,

@@ -36,7 +36,9 @@ class WeightedLeastSquares(ConstrainedAllocator):
     gamma
         Weight ratio between consecutive priority levels (>= 1).
     effort
-        Relative effort weight, > 0.
+        Effort weight relative to the priority-1 block, > 0 (the effort prices commanded force
+        and pulls a reachable priority-1 task off by about ``effort`` relative, see
+        :mod:`varact.allocation.formulation`; default 1e-8).
     dead_zones, max_nodes
         See :class:`~varact.allocation.constrained.ConstrainedAllocator`.
     warm_start
@@ -50,7 +52,7 @@ class WeightedLeastSquares(ConstrainedAllocator):
         self,
         *,
         gamma: float = 1e3,
-        effort: float = 1e-3,
+        effort: float = 1e-8,
         dead_zones: str = "exact",
         max_nodes: int = 256,
         warm_start: bool = True,
