@@ -8,6 +8,7 @@ from varact.sim.metrics import (
     compute_metrics,
     cross_track_after_settling,
     dead_zone_violations,
+    dead_zone_zeroed,
     energy_proxy,
     limit_violations,
     path_residual_rms,
@@ -102,3 +103,16 @@ def test_compute_metrics_flags_divergence_and_reports_every_key():
     with_nan = frame(np.zeros(3))
     with_nan.loc[1, "x"] = np.nan
     assert compute_metrics(with_nan, LIMITS, 0.1)["diverged"] is True
+
+
+def test_dead_zone_violations_use_the_actuator_definition_exactly():
+    # one ulp below the edge produces no thrust: it is a violation (no tolerance)
+    below = np.nextafter(0.5, 0.0)
+    data = frame(np.zeros(3), [[below, 0.0], [0.5, 0.0], [-below, 0.0]])
+    assert dead_zone_violations(data, LIMITS) == 2
+
+
+def test_dead_zone_zeroed_counts_nonzero_commands_without_thrust():
+    commands = [[0.0, 0.0], [0.3, 0.1], [0.5, 0.0], [0.2, 1.0]]
+    thrust = [[0.0, 0.0], [0.0, 0.1], [0.5, 0.0], [0.0, 1.0]]
+    assert dead_zone_zeroed(frame(np.zeros(4), commands, thrust), 2) == 2

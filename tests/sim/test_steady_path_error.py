@@ -49,3 +49,19 @@ def test_from_rest_at_the_centre_no_orientation(allocator):
 @pytest.mark.parametrize("d", [None, [0.0, 1.0, 1.0]], ids=["nominal", "T1 lost"])
 def test_nominal_and_one_thruster_lost(d):
     assert steady_y1("qp", d, 10.0, [0, -10, 0, 1, 0, 0]) <= STEADY
+
+
+@pytest.mark.slow
+def test_no_thrust_lost_at_the_dead_zone_edge_closed_loop():
+    # f_max = 1.3 puts the allocators' scale where z / s * s is one ulp below z = 0.11
+    vehicle = crab3(f_max=1.3, dead_zone=0.11)
+    result = simulate(vehicle, Circle((0.0, 0.0), 10.0), "auto", "hqp",
+                      initial_state=[0, -10, 0, 1, 0, 0], duration=60.0)
+    frame = result.timeseries
+    commands = frame[[f"command_{i}" for i in range(3)]].to_numpy()
+    thrust = frame[[f"thrust_{i}" for i in range(3)]].to_numpy()
+    zeroed = int(((commands != 0) & (thrust == 0)).sum())
+    assert zeroed == 0  # base: 6001 thruster-steps zeroed
+    assert float(frame[frame.t > 50].y1.abs().max()) < 2e-3  # base: 2.9 cm
+    assert result.metrics["dead_zone_zeroed"] == 0
+    assert result.metrics["dead_zone_violations"] == 0

@@ -27,6 +27,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from varact.dead_zone import EDGE_RTOL
+
 __all__ = ["BranchAndBoundResult", "branch_and_bound", "key_less", "pieces"]
 
 Array = NDArray[np.float64]
@@ -87,7 +89,7 @@ def branch_and_bound(
     *,
     max_nodes: int = 256,
     rtol: float = 1e-9,
-    tol: float = 1e-9,
+    tol: float = EDGE_RTOL,
 ) -> BranchAndBoundResult:
     """Minimise over the dead-zone pieces by branch and bound.
 
@@ -105,7 +107,9 @@ def branch_and_bound(
     rtol
         Relative tolerance of objective comparisons.
     tol
-        A value counts as outside the dead zone when ``|x| >= z (1 - tol)`` or ``|x| <= tol z``.
+        A value counts as outside the dead zone when ``|x| >= z (1 - tol)`` or ``|x| <= tol z``
+        (the edge band of :mod:`varact.dead_zone`; the problem snaps edge values exactly onto
+        ``+-z`` when it unscales them, :meth:`AllocationProblem.forces_from_scaled`).
     """
     notes: list[str] = []
     dz = np.flatnonzero(zones > 0)

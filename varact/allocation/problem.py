@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from varact._validation import as_finite_array
 from varact.allocation.limits import ForceLimits, broadcast, nonnegative
 from varact.allocation.task import Task
+from varact.dead_zone import snap_to_edge
 from varact.errors import ValidationError
 
 __all__ = ["AllocationProblem"]
@@ -387,11 +388,19 @@ class AllocationProblem:
         return self._normalise()[2]
 
     def forces_from_scaled(self, x: Array) -> Array:
-        """Map reduced scaled variables ``x`` back to the full force vector (N)."""
+        """Map reduced scaled variables ``x`` back to the full force vector (N).
+
+        With dead zones, a force that unscales to just inside its dead zone (an optimum on the
+        edge ``x = z / s`` comes back one ulp below ``z`` for some ``(z, s)``) is put exactly onto
+        ``+-z`` (:func:`varact.dead_zone.snap_to_edge`), so that it produces thrust.
+        """
         if self.free.size == self.n:
-            return x * self.scale_x
-        f = self.fixed_forces.copy()
-        f[self.free] = x * self.scale_x
+            f = x * self.scale_x
+        else:
+            f = self.fixed_forces.copy()
+            f[self.free] = x * self.scale_x
+        if self.has_dead_zones:
+            f = snap_to_edge(f, self.dead_zones, self.lo, self.hi)
         return f
 
     # ------------------------------------------------------------------ helpers

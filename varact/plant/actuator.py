@@ -1,7 +1,8 @@
 """The actuator model: what a thruster actually produces for a commanded thrust.
 
 Applied once per control step, in this order: saturation to [f_min, f_max], the dead zone
-(|command| below it gives zero thrust), the rate limit against the previously applied thrust
+(0 < |command| < z gives zero thrust, the edge |command| = z produces thrust: the one
+definition of :mod:`varact.dead_zone`), the rate limit against the previously applied thrust
 over dt, and finally the efficiency d_i, which scales the thrust that reaches the body.
 """
 
@@ -14,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_array, check_positive
+from varact.dead_zone import inside_dead_zone
 from varact.plant.actuation import check_efficiency
 from varact.plant.thruster import Thruster
 
@@ -117,7 +119,7 @@ class ActuatorModel:
         """
         thrust = np.minimum(np.maximum(command, self.lower), self.upper)
         saturated = (command < self.lower) | (command > self.upper)
-        in_dead_zone = (np.abs(thrust) < self.dead_zones) & (thrust != 0.0)
+        in_dead_zone = inside_dead_zone(thrust, self.dead_zones)
         if in_dead_zone.any():
             thrust = np.where(in_dead_zone, 0.0, thrust)
         rate_limited = np.zeros(self.n, dtype=bool)

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from varact.dead_zone import inside_dead_zone
 from varact.sim.columns import command_column, residual_column, saturated_column, thrust_column
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "compute_metrics",
     "cross_track_after_settling",
     "dead_zone_violations",
+    "dead_zone_zeroed",
     "diverged",
     "energy_proxy",
     "limit_violations",
@@ -166,11 +168,25 @@ def limit_violations(frame: pd.DataFrame, limits: ActuatorLimits,
 
 def dead_zone_violations(frame: pd.DataFrame, limits: ActuatorLimits,
                          tolerance: float = 1e-9) -> int:
-    """Count of (step, thruster) commands strictly inside a dead zone: 0 < |f| < z_i."""
-    commands = np.abs(_commands(frame, limits.lower.size))
-    zones = limits.dead_zones
-    inside = (commands > tolerance) & (commands < zones - _slack(zones, tolerance))
-    return int(inside.sum())
+    """Count of (step, thruster) commands strictly inside a dead zone: 0 < |f| < z_i.
+
+    Exactly the actuator's definition (:func:`varact.dead_zone.inside_dead_zone`), with no
+    tolerance: a command one ulp below ``z_i`` produces no thrust and is counted.
+    ``tolerance`` is accepted for a uniform signature and not used.
+    """
+    del tolerance
+    return int(inside_dead_zone(_commands(frame, limits.lower.size), limits.dead_zones).sum())
+
+
+def dead_zone_zeroed(frame: pd.DataFrame, n: int) -> int:
+    """Count of (step, thruster) pairs where a non-zero command produced zero thrust.
+
+    The thrust lost to dead zones (after saturation and before the efficiency): the command was
+    not 0 and the thruster produced exactly 0.
+    """
+    commands = _commands(frame, n)
+    thrust = frame[[thrust_column(i) for i in range(n)]].to_numpy(dtype=float)
+    return int(((commands != 0.0) & (thrust == 0.0)).sum())
 
 
 def rate_violations(frame: pd.DataFrame, limits: ActuatorLimits, dt: float,
@@ -240,8 +256,8 @@ def diverged(frame: pd.DataFrame, bound: float = 100.0) -> bool:
 METRIC_NAMES = (
     "settled", "settling_time", "y1_rms_after_settling", "y1_max_after_settling", "y1_max",
     "path_residual_rms", "orientation_error_rms", "saturation_fraction", "limit_violations",
-    "limit_violation_max", "dead_zone_violations", "rate_violations", "max_command_step",
-    "max_command_step_after_faults", "command_step_after_fault", "energy",
+    "limit_violation_max", "dead_zone_violations", "dead_zone_zeroed", "rate_violations",
+    "max_command_step", "max_command_step_after_faults", "command_step_after_fault", "energy",
     "alloc_time_median_us", "alloc_time_p99_us", "alloc_fallbacks", "diverged", "duration",
 )
 
@@ -278,6 +294,7 @@ def compute_metrics(
     result["saturation_fraction"] = saturation_fraction(frame, n)
     result.update(limit_violations(frame, limits, options.tolerance))
     result["dead_zone_violations"] = dead_zone_violations(frame, limits, options.tolerance)
+    result["dead_zone_zeroed"] = dead_zone_zeroed(frame, n)
     result["rate_violations"] = rate_violations(frame, limits, dt, options.tolerance)
     result.update(command_steps(frame, n, fault_times, options.fault_window))
     result["energy"] = energy_proxy(frame, n, dt)

@@ -18,6 +18,7 @@ DEFAULT_TABLE_METRICS: dict[str, tuple[str, str]] = {
     "limit_violations": ("limit violations", "count"),
     "limit_violation_max": ("largest limit excess", "N"),
     "dead_zone_violations": ("dead-zone violations", "count"),
+    "dead_zone_zeroed": ("commands zeroed by a dead zone", "count"),
     "rate_violations": ("rate violations", "count"),
     "max_command_step": ("largest command step", "N"),
     "max_command_step_after_faults": ("largest step after faults", "N"),
