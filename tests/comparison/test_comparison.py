@@ -81,7 +81,7 @@ def test_violations_are_recorded_as_they_happened(library_run, scenario, allocat
     beyond = (commands > vehicle.upper + slack) | (commands < vehicle.lower - slack)
     magnitude = np.abs(commands)
     zones = vehicle.dead_zones
-    inside = (magnitude > 1e-9) & (magnitude < zones * (1 - 1e-9))
+    inside = (magnitude > 0) & (magnitude < zones)  # the actuator's definition, exactly
     allowed = vehicle.rate_limits * result.dt
     too_fast = np.abs(np.diff(commands, axis=0)) > allowed * (1 + 1e-9) + 1e-9
     metrics = result.metrics

@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from varact.allocation.problem import AllocationProblem
+from varact.dead_zone import inside_dead_zone
 
 __all__ = ["fallback_forces", "respect_dead_zones"]
 
@@ -27,7 +28,7 @@ def respect_dead_zones(problem: AllocationProblem, forces: Array) -> Array:
     """
     z = problem.dead_zones
     f = np.array(forces, dtype=float)
-    inside = (np.abs(f) < z) & (f != 0.0)
+    inside = inside_dead_zone(f, z)
     for i in np.flatnonzero(inside):
         lo, hi = problem.lo[i], problem.hi[i]
         candidates = [c for c in (0.0, z[i], -z[i]) if lo <= c <= hi]
