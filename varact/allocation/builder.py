@@ -72,8 +72,10 @@ class ProblemBuilder:
         As for :class:`~varact.allocation.AllocationProblem`.
     effort
         ``"uniform"`` (weight 1), ``"efficiency"`` (weights from
-        :func:`~varact.allocation.efficiency_effort`, recomputed only when ``d`` changes) or
-        an array of quadratic weights (n,).
+        :func:`~varact.allocation.efficiency_effort`, recomputed only when ``d`` changes: a
+        quadratic weight of 1, since the rows already carry ``d`` and the commanded force is
+        priced once, and the L1 weight on the wasted part) or an array of quadratic weights
+        (n,).
     effort_linear
         With ``effort="efficiency"``: the scale of the L1 weight on the wasted part of a weak
         thruster's force; otherwise the L1 weights themselves (scalar or (n,)).
