@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from varact._validation import as_finite_array
 from varact.allocation.limits import ForceLimits, broadcast, nonnegative
 from varact.allocation.task import Task
+from varact.dead_zone import snap_to_edge
 from varact.errors import Described, ValidationError
 
 __all__ = ["AllocationProblem"]
@@ -413,8 +414,7 @@ class AllocationProblem:
         self.has_preferred = bool(self.xp.any())
 
     def _prepare_rows(self) -> None:
-        """Normalise the task scale, then the row norms and the task Hessian's mean diagonal
-        ``h_ref`` of the scaled rows."""
+        """Normalise the task scale; row norms and task Hessian mean diagonal ``h_ref``."""
         self._normalise_task_scale()
         Gs = self.Gs
         norms_squared = (Gs * Gs).sum(axis=1)
@@ -507,11 +507,19 @@ class AllocationProblem:
         return self._normalise()[2]
 
     def forces_from_scaled(self, x: Array) -> Array:
-        """Map reduced scaled variables ``x`` back to the full force vector (N)."""
+        """Map reduced scaled variables ``x`` back to the full force vector (N).
+
+        With dead zones, a force that unscales to just inside its dead zone (an optimum on the
+        edge ``x = z / s`` comes back one ulp below ``z`` for some ``(z, s)``) is put exactly onto
+        ``+-z`` (:func:`varact.dead_zone.snap_to_edge`), so that it produces thrust.
+        """
         if self.free.size == self.n:
-            return x * self.scale_x
-        f = self.fixed_forces.copy()
-        f[self.free] = x * self.scale_x
+            f = x * self.scale_x
+        else:
+            f = self.fixed_forces.copy()
+            f[self.free] = x * self.scale_x
+        if self.has_dead_zones:
+            f = snap_to_edge(f, self.dead_zones, self.lo, self.hi)
         return f
 
     # ------------------------------------------------------------------ helpers
