@@ -97,3 +97,20 @@ def test_c_prime_unavailable_for_frictionless_body_is_reported_not_raised():
     assert follower.events[-1].new == "none"
     single = follower.tasks(0.1, np.array([1.0, 2.0, 0.0, 1.0, 0.0, 0.0]), A * [1.0, 0.0])
     assert single.law == "none" and "cannot be followed" in single.info["reason"]
+
+
+def test_crab3_uniformly_weakened_keeps_law_c_and_the_circle():
+    """Issue 10 item 1: every d_i = 0.3 (0.6 N each where 0.1 N is needed) keeps law C.
+
+    On the original selector this run switched to C', then to "none", and ended 6.3 m off.
+    """
+    from varact.sim import simulate
+
+    vehicle = crab3()
+    result = simulate(vehicle, Circle((0, 0), 10.0), efficiency=[0.3, 0.3, 0.3],
+                      initial_state=(10.0, 0.0, math.pi / 2, 0.0, 0.0, 0.0), duration=30.0)
+    laws = set(result.timeseries["law"])
+    assert laws <= {"C", "C+orientation"}, laws
+    y1 = np.abs(result.timeseries["y1"].to_numpy())
+    assert np.isfinite(y1).all() and y1[-500:].max() < 1e-3
+    assert result.timeseries["s"].iloc[-1] > 20.0  # the target went round

@@ -48,6 +48,7 @@ from varact.guidance.selector import (
     SwitchEvent,
     actuation_measures,
     forward_axis,
+    lateral_capability,
 )
 from varact.guidance.speed import SpeedReference
 from varact.guidance.tasks import Task, TaskStack
@@ -88,6 +89,7 @@ __all__ = [
     "error_rates",
     "forward_axis",
     "frenet_errors",
+    "lateral_capability",
     "lyapunov",
     "paths",
     "preferential_direction_factor",

@@ -9,7 +9,7 @@ returns an empty task stack with law ``"none"`` and records why, instead of rais
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -58,6 +58,8 @@ class PathFollower:
         force one law whatever the actuation (``"C"`` then keeps its orientation task).
     forward_axis
         Forward axis [rad] of a forced law C' (default 0).
+    thruster_names
+        Names used in the selector's reasons (default: the selector's own, else T1..Tn).
 
     Attributes
     ----------
@@ -81,6 +83,7 @@ class PathFollower:
         end: str = "stop",
         law: str = "auto",
         forward_axis: float = 0.0,
+        thruster_names: Sequence[str] | None = None,
     ):
         if isinstance(path, VirtualTarget):
             self.target = path
@@ -111,6 +114,7 @@ class PathFollower:
                 raise LawUnavailableError(prime)
         self._last_A: NDArray[np.float64] | None = None
         self._last_reason = ""
+        self.thruster_names = None if thruster_names is None else list(thruster_names)
 
     @property
     def mode(self) -> str | None:
@@ -165,6 +169,30 @@ class PathFollower:
             self._mode = mode
             self._last_reason = reason
 
+    def demand(self, t: float) -> float:
+        """Horizontal force [N] the path needs at the target: ``m U^2 |kappa| + |drag at U|``.
+
+        ``m`` is the larger of the surge and sway inertia, ``U`` the speed reference, ``kappa``
+        the path curvature at the target and the drag the planar part of the model's bias
+        moving straight ahead at ``U``. What the capability check of the selector compares the
+        thrusters' weakest horizontal direction with.
+        """
+        speed = float(self.speed(t)[0])
+        kappa = 0.0
+        if self.s is not None:
+            try:
+                kappa = abs(float(self.target.path.curvature(self.s)))
+            except (ValueError, AttributeError):  # pragma: no cover - paths always have it
+                kappa = 0.0
+        M = getattr(self.dynamics, "M", None)
+        mass = 0.0 if M is None else float(max(abs(M[0][0]), abs(M[1][1])))
+        drag = 0.0
+        bias = getattr(self.dynamics, "bias", None)
+        if bias is not None:
+            n = np.asarray(bias(np.array([0.0, 0.0, 0.0, speed, 0.0, 0.0])), dtype=float)
+            drag = float(np.hypot(n[0], n[1]))
+        return mass * speed * speed * kappa + drag
+
     def _decide(self, t: float, A: ArrayLike, lower: ArrayLike | None,
                 upper: ArrayLike | None) -> LawDecision:
         """The selector's decision, or the forced law; reused while A does not change."""
@@ -173,7 +201,9 @@ class PathFollower:
                 and matrix.shape == self._last_A.shape and np.array_equal(matrix, self._last_A):
             return self.decision
         if self.law == "auto":
-            decision = self.selector.select(t, matrix, lower, upper)
+            demand = self.demand(t) if lower is not None and upper is not None else None
+            decision = self.selector.select(t, matrix, lower, upper, demand,
+                                            self.thruster_names)
         elif self.law == "C":
             orientation = self.law_c.orientation is not None
             decision = LawDecision("C", orientation, None, {}, "law C forced")

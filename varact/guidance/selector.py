@@ -1,24 +1,66 @@
-"""Choosing law C or C' from the current actuation matrix (report conditions 13 and 24).
+"""Choosing the guidance law from what the current actuation can do.
 
-The selector looks only at ``A = A' diag(d)`` (3 x n, efficiencies included):
+The selector looks at ``A = A' diag(d)`` (3 x n, efficiencies included, torque row divided by
+a length scale ``L`` so that every entry is a force) and, when thrust bounds and a demand are
+given, at what the thrusters can deliver within their bounds.
 
-- condition 13, two working non-colinear thrusters: ``max_{i<j} |det(c_i, c_j)|`` over the
-  force parts ``c_i = A[:2, i]`` (``= d_i d_j |sin(a_j - a_i)|`` for unit columns) -> law C;
-- rank 3 (an orientation task is achievable too): ``max |det|`` over triples of columns of
-  ``A`` with its torque row divided by a length scale;
-- condition 24, colinear thrusters not on one line: with ``e`` the common force direction
-  (the forward axis), ``max_{i<j}`` of the 2 x 2 minors of ``[e^T A[:2]; A[2] / L]`` -> law C'.
-- otherwise (rank <= 1): the path cannot be followed.
+Shape measures (dimensionless, between 0 and 1)
+-----------------------------------------------
+Each is a ratio of singular values, so multiplying every efficiency by the same factor leaves
+it unchanged (a uniformly weakened vehicle keeps its law while it can still do the job); a
+single thruster that weakens relative to the others lowers it, in proportion.
 
-Each measure is compared with an ``on`` threshold to become true and a lower ``off``
-threshold to become false again (hysteresis), so an efficiency that drifts or jitters around
-a threshold cannot make the law chatter. Every change is recorded as a :class:`SwitchEvent`.
+``force_spread`` = sigma_2 / sigma_1 of the force rows ``A[:2]``.
+    How well the thrusters can push in *every* horizontal direction. 1: as well sideways as
+    forward (three crab thrusters, or two perpendicular equal ones); 0: every working thruster
+    pushes along one direction. Two equal thrusters at angle phi give ``tan(phi / 2)``
+    (phi <= 90 deg), so the default threshold 0.1 means "force directions at least 11 deg
+    apart" (off again below 0.05, 6 deg). This is the report's condition 13 (two working
+    non-colinear thrusters) made scale-free: law C needs it.
+``rank3_spread`` = sigma_3 / sigma_1 of ``[A[:2]; A[2] / L]``.
+    Whether forces and the moment can be set independently (rank 3). 0: some combination of
+    surge, sway and yaw cannot be produced. Needed for the optional orientation task of law C.
+    Same thresholds.
+``turn_spread`` = sigma_2 / sigma_1 of ``[e^T A[:2]; A[2] / L]`` with ``e`` the dominant
+    force direction (:func:`forward_axis`). Whether the thrusters that push along ``e`` can
+    also turn the vehicle independently: 0 when they all push along one *line* (pushing
+    always comes with the same moment), 1 when an equal pair sits at arm ``L`` either side of
+    the axis. The report's condition 24: law C' (or the vectoring law when C' is unavailable
+    for the model) needs it. Same thresholds.
+
+Capability (physical units, only with bounds)
+---------------------------------------------
+``lateral_capability`` [N] = ``min_e max_{lower <= f <= upper} e^T A[:2] f`` over horizontal
+    unit directions ``e`` (72 directions, 5 deg apart): the largest force the thrusters can
+    produce in their *weakest* horizontal direction. ``lateral_ratio`` = it divided by the
+    ``demand`` [N] (the force the path needs, :meth:`PathFollower` passes
+    ``m U^2 |kappa| + |drag at U|``). A ratio >= 1 (default ``capability_on``) means the weak
+    thrusters can still deliver what law C needs even if they are weak *relative* to the others:
+    law C is kept as long as the force rows have rank 2 at all (``force_spread > 1e-9``) and the
+    ratio stays above ``capability_off`` (0.5). Without bounds or demand only the shape
+    measures decide.
+
+Decision
+--------
+- law C if ``force_spread`` is on, or the force rows have rank 2 and ``lateral_ratio`` is on;
+  with an orientation task if ``rank3_spread`` is on as well;
+- else law C' along ``e`` if ``turn_spread`` is on (the follower falls back to the vectoring
+  law when the dynamics model has no preferential direction, see :mod:`law_vectoring`);
+- else, when a measure is small but not zero (above ``RANK_FLOOR`` = 1e-9, round-off), the law
+  it belongs to (C before C'): weak authority is used as far as it goes, never dropped;
+- else ``"none"``: nothing can be steered (no force at all, or the force always comes with the
+  same moment).
+
+Each flag turns on above its ``on`` threshold and off again only below a lower ``off`` threshold
+(hysteresis), so an efficiency that drifts or jitters around a threshold does not make the law
+chatter. Every change is recorded as a :class:`SwitchEvent` whose reason says, in words, which
+thrusters are lost or weak (by their names, or T1..Tn) and what the others can still do.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,10 +70,20 @@ from varact._validation import as_finite_array, as_finite_float, check_positive
 from varact.errors import ValidationError
 from varact.guidance.frenet import wrap_angle
 
-__all__ = ["LawDecision", "LawSelector", "SwitchEvent", "actuation_measures", "forward_axis"]
+__all__ = ["LawDecision", "LawSelector", "SwitchEvent", "actuation_measures", "forward_axis",
+           "lateral_capability"]
 
 #: mode labels used in decisions and events
-MODES = ("C+orientation", "C", "C'", "none")
+MODES = ("C+orientation", "C", "C'", "vectoring", "none")
+
+#: below this a singular-value ratio counts as exactly rank deficient (round-off)
+RANK_FLOOR = 1e-9
+
+#: a thruster whose column is weaker than this fraction of the strongest one is called "weak"
+WEAK_FRACTION = 0.1
+
+_DIRECTIONS = np.linspace(0.0, 2.0 * math.pi, 72, endpoint=False)
+_UNIT = np.stack([np.cos(_DIRECTIONS), np.sin(_DIRECTIONS)])  # (2, 72)
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,11 +96,11 @@ class SwitchEvent:
         [s].
     previous
         Mode before (``None`` for the first selection): ``"C+orientation"``, ``"C"``,
-        ``"C'"`` or ``"none"``.
+        ``"C'"``, ``"vectoring"`` or ``"none"``.
     new
         Mode after.
     reason
-        Why, in words, with the measures that triggered it.
+        Why, in words: which thrusters are lost or weak and what the others can still do.
     """
 
     time: float
@@ -64,13 +116,14 @@ class LawDecision:
     Attributes
     ----------
     law
-        ``"C"``, ``"C'"`` or ``"none"``.
+        ``"C"``, ``"C'"`` or ``"none"`` (the follower may turn ``"C'"`` into ``"vectoring"``).
     orientation
         Whether an orientation task is achievable (law C with rank-3 actuation).
     forward_axis
         Body angle of the forward axis [rad] for law C' (None otherwise).
     measures
-        ``non_colinear`` (condition 13), ``rank3`` and ``colinear_turn`` (condition 24).
+        ``force_spread``, ``rank3_spread``, ``turn_spread`` (module docstring) and, with
+        bounds, ``lateral_capability`` [N] and ``lateral_ratio``.
     reason
         Explanation, in words.
     """
@@ -90,30 +143,18 @@ class LawDecision:
 
     @property
     def can_follow(self) -> bool:
-        """False when the actuation has rank <= 1: the path cannot be followed."""
+        """False when nothing can be steered: the path cannot be followed."""
         return self.law != "none"
 
 
-def _pair_minors(top: NDArray[np.float64], bottom: NDArray[np.float64]) -> float:
-    """Largest |top_i bottom_j - bottom_i top_j| over pairs of columns."""
-    minors = top[:, None] * bottom[None, :] - bottom[:, None] * top[None, :]
-    return float(np.abs(minors).max()) if minors.size else 0.0
-
-
-_TRIPLES: dict[int, NDArray[np.intp]] = {}
-
-
-def _triple_determinant(A: NDArray[np.float64]) -> float:
-    """Largest |det| of three columns of A (0 with fewer than three columns)."""
-    n = A.shape[1]
-    if n < 3:
+def _spread(rows: NDArray[np.float64], index: int) -> float:
+    """sigma_index / sigma_1 of ``rows`` (0 when it has fewer singular values or is zero)."""
+    if rows.shape[1] <= index:
         return 0.0
-    triples = _TRIPLES.get(n)
-    if triples is None:
-        triples = np.array(list(itertools.combinations(range(n), 3)), dtype=np.intp)
-        _TRIPLES[n] = triples
-    blocks = np.transpose(A[:, triples], (1, 0, 2))  # (count, 3, 3)
-    return float(np.abs(np.linalg.det(blocks)).max())
+    values = np.linalg.svd(rows, compute_uv=False)
+    if values[0] <= 0.0 or values.size <= index:
+        return 0.0
+    return float(values[index] / values[0])
 
 
 def forward_axis(A: ArrayLike, lower: ArrayLike | None = None,
@@ -151,25 +192,64 @@ def forward_axis(A: ArrayLike, lower: ArrayLike | None = None,
     return wrap_angle(math.atan2(e[1], e[0]))
 
 
-def actuation_measures(A: ArrayLike, length_scale: float = 1.0) -> dict[str, float]:
-    """Return the three measures used by the selector for ``A`` (3 x n).
+def lateral_capability(A: ArrayLike, lower: ArrayLike, upper: ArrayLike) -> float:
+    """Largest force [N] the thrusters can produce in their weakest horizontal direction.
 
-    ``non_colinear`` (condition 13), ``rank3`` and ``colinear_turn`` (condition 24, for the
-    principal force direction), dimensionless with the torque row divided by ``length_scale``.
+    ``min_e max_{lower <= f <= upper} e^T A[:2] f`` over 72 unit directions ``e`` (the support
+    function of the attainable force set, evaluated in closed form per direction: each thruster
+    at the bound that helps). Negative when some direction cannot be pushed at all.
+    """
+    matrix = as_finite_array("A", A, (3, None))
+    n = matrix.shape[1]
+    low = as_finite_array("lower", lower, (n,), allow_inf=True)
+    high = as_finite_array("upper", upper, (n,), allow_inf=True)
+    along = _UNIT.T @ matrix[:2]  # (72, n)
+    support = np.maximum(along * high, along * low).sum(axis=1)
+    return float(support.min())
+
+
+def actuation_measures(A: ArrayLike, length_scale: float = 1.0) -> dict[str, float]:
+    """Return the three shape measures of ``A`` (3 x n): see the module docstring.
+
+    ``force_spread``, ``rank3_spread`` and ``turn_spread``, dimensionless in [0, 1], with the
+    torque row divided by ``length_scale`` [m]. Unchanged when ``A`` is multiplied by a
+    positive number.
     """
     matrix = as_finite_array("A", A, (3, None))
     scale = check_positive("length_scale", length_scale)
     scaled = matrix.copy()
     scaled[2] /= scale
-    non_colinear = _pair_minors(matrix[0], matrix[1])
-    rank3 = _triple_determinant(scaled)
+    force_spread = _spread(matrix[:2], 1)
+    rank3 = _spread(scaled, 2)
     if np.abs(matrix[:2]).max() > 0.0:
         alpha = forward_axis(matrix)
         along = math.cos(alpha) * matrix[0] + math.sin(alpha) * matrix[1]
-        colinear_turn = _pair_minors(along, scaled[2])
+        turn = _spread(np.vstack([along, scaled[2]]), 1)
     else:
-        colinear_turn = 0.0
-    return {"non_colinear": non_colinear, "rank3": rank3, "colinear_turn": colinear_turn}
+        turn = 0.0
+    return {"force_spread": force_spread, "rank3_spread": rank3, "turn_spread": turn}
+
+
+def _names(n: int, names: Sequence[str] | None) -> list[str]:
+    if names is None or len(names) != n:
+        return [f"T{i + 1}" for i in range(n)]
+    return [str(name) if name else f"T{i + 1}" for i, name in enumerate(names)]
+
+
+def _thruster_status(A: NDArray[np.float64], names: list[str]) -> str:
+    """"T1 lost, T2 at 4 % of the strongest" (empty when every thruster is at full strength)."""
+    strength = np.hypot(np.hypot(A[0], A[1]), A[2])
+    top = float(strength.max()) if strength.size else 0.0
+    if top <= 0.0:
+        return "every thruster lost"
+    parts = []
+    for name, value in zip(names, strength, strict=True):
+        fraction = value / top
+        if fraction <= 1e-12:
+            parts.append(f"{name} lost")
+        elif fraction < WEAK_FRACTION:
+            parts.append(f"{name} at {100 * fraction:.2g} % of the strongest")
+    return ", ".join(parts)
 
 
 class LawSelector:
@@ -178,14 +258,21 @@ class LawSelector:
     Parameters
     ----------
     on_threshold
-        A measure must exceed this to switch a condition on (default 0.1: e.g. two
-        perpendicular unit thrusters at efficiencies 0.32 each, or one of them at 0.1).
+        A shape measure must exceed this to switch its condition on (default 0.1, "force
+        directions at least 11 deg apart" for two equal thrusters).
     off_threshold
         ... and fall below this to switch it off again (default 0.05); must be
         < ``on_threshold``.
     length_scale
         [m] dividing the torque row; default: the largest torque arm of the first matrix seen
-        (so the measures are dimensionless and independent of the efficiencies).
+        (a property of the geometry, not of the efficiencies).
+    capability_on, capability_off
+        Thresholds of ``lateral_ratio`` = lateral capability / demand (default 1 and 0.5): law C
+        is kept with thrusters weak relative to the others while they can deliver
+        ``capability_on`` times the demand, and given up when they fall below
+        ``capability_off`` times it.
+    thruster_names
+        Names used in the reasons (default T1..Tn, 1-based).
 
     Attributes
     ----------
@@ -196,17 +283,26 @@ class LawSelector:
     """
 
     def __init__(self, on_threshold: float = 0.1, off_threshold: float = 0.05,
-                 length_scale: float | None = None):
+                 length_scale: float | None = None, capability_on: float = 1.0,
+                 capability_off: float = 0.5, thruster_names: Sequence[str] | None = None):
         self.on_threshold = check_positive("on_threshold", on_threshold)
         self.off_threshold = check_positive("off_threshold", off_threshold)
         if self.off_threshold >= self.on_threshold:
             raise ValidationError("off_threshold", f"a value < on_threshold = {on_threshold:g}",
                                   off_threshold, "Hysteresis needs off < on.")
+        self.capability_on = check_positive("capability_on", capability_on)
+        self.capability_off = check_positive("capability_off", capability_off)
+        if self.capability_off >= self.capability_on:
+            raise ValidationError("capability_off",
+                                  f"a value < capability_on = {capability_on:g}",
+                                  capability_off, "Hysteresis needs off < on.")
         self.length_scale = None if length_scale is None else check_positive(
             "length_scale", length_scale)
+        self.thruster_names = None if thruster_names is None else list(thruster_names)
         self.events: list[SwitchEvent] = []
         self.current: LawDecision | None = None
-        self._flags = {"non_colinear": False, "rank3": False, "colinear_turn": False}
+        self._flags = {"force_spread": False, "rank3_spread": False, "turn_spread": False,
+                       "lateral_ratio": False}
 
     def reset(self) -> None:
         """Forget the history (events, flags, forward axis)."""
@@ -223,12 +319,29 @@ class LawSelector:
         largest = float(arms.max())
         return largest if largest > 0.0 else 1.0
 
+    def _flag(self, key: str, value: float, on: float, off: float, first: bool) -> bool:
+        threshold = off if (self._flags[key] and not first) else on
+        self._flags[key] = value > threshold
+        return self._flags[key]
+
     def select(self, t: float, A: ArrayLike, lower: ArrayLike | None = None,
-               upper: ArrayLike | None = None) -> LawDecision:
+               upper: ArrayLike | None = None, demand: float | None = None,
+               names: Sequence[str] | None = None) -> LawDecision:
         """Decide for time ``t`` [s] and actuation ``A`` (3 x n, efficiencies included).
 
-        ``lower``/``upper`` (n,) thrust bounds [N], optional, pick the sign of the forward
-        axis (the direction in which the vehicle can push harder).
+        Parameters
+        ----------
+        t
+            Time [s].
+        A
+            Actuation matrix (3 x n).
+        lower, upper
+            (n,) thrust bounds [N], optional: they pick the sign of the forward axis and, with
+            ``demand``, enable the capability check.
+        demand
+            Horizontal force [N] the path needs (optional, >= 0).
+        names
+            Thruster names for the reasons (default: the selector's, else T1..Tn).
         """
         time = as_finite_float("t", t)
         matrix = as_finite_array("A", A, (3, None))
@@ -236,34 +349,71 @@ class LawSelector:
             self.length_scale = self._scale_from(matrix)
         measures = actuation_measures(matrix, self.length_scale)
         first = self.current is None
-        for key, value in measures.items():
-            threshold = self.off_threshold if (self._flags[key] and not first) else \
-                self.on_threshold
-            self._flags[key] = value > threshold
+        on, off = self.on_threshold, self.off_threshold
+        spread = self._flag("force_spread", measures["force_spread"], on, off, first)
+        rank3 = self._flag("rank3_spread", measures["rank3_spread"], on, off, first)
+        turn = self._flag("turn_spread", measures["turn_spread"], on, off, first)
+        capable = False
+        if lower is not None and upper is not None and demand is not None:
+            need = as_finite_float("demand", demand)
+            if need < 0:
+                raise ValidationError("demand", "a force >= 0 [N]", demand)
+            capability = lateral_capability(matrix, lower, upper)
+            ratio = math.inf if need == 0.0 and capability > 0.0 else (
+                capability / need if need > 0.0 else 0.0)
+            measures["lateral_capability"] = capability
+            measures["lateral_ratio"] = ratio
+            measures["demand"] = need
+            capable = self._flag("lateral_ratio", ratio, self.capability_on,
+                                 self.capability_off, first)
+        label = _names(matrix.shape[1], names if names is not None else self.thruster_names)
+        status = _thruster_status(matrix, label)
+        prefix = f"{status}: " if status else ""
         previous = self.current
-        if self._flags["non_colinear"]:
-            law, orientation, alpha = "C", self._flags["rank3"], None
-            if orientation:
-                reason = (f"rank 3: two non-colinear thrusters (condition 13, "
-                          f"{measures['non_colinear']:.3g}) and an independent torque "
-                          f"({measures['rank3']:.3g}): path and orientation")
+        spread_text = f"force spread {measures['force_spread']:.3g}"
+        rank2 = measures["force_spread"] > RANK_FLOOR
+        turn_rank = measures["turn_spread"] > RANK_FLOOR
+        if spread or (rank2 and (capable or not turn)):
+            law, alpha = "C", None
+            orientation = rank3
+            if spread:
+                how = f"the thrusters push in directions far enough apart ({spread_text})"
+            elif capable:
+                how = (f"the thrusters push in directions close together ({spread_text}), but "
+                       f"they can still push {measures['lateral_capability']:.3g} N in their "
+                       f"weakest direction where {measures['demand']:.3g} N is needed")
             else:
-                reason = (f"condition 13 holds ({measures['non_colinear']:.3g}) but the "
-                          f"actuation has rank 2 ({measures['rank3']:.3g} below threshold): "
-                          f"path only, no orientation task")
-        elif self._flags["colinear_turn"]:
+                how = (f"the thrusters push in directions close together ({spread_text}) and "
+                       f"nothing else can steer: the path is followed as far as the weak "
+                       f"thrusters allow")
+            if orientation:
+                reason = (f"{prefix}{how}, and forces and moment are independent (rank-3 "
+                          f"spread {measures['rank3_spread']:.3g}): law C steers the path "
+                          f"through the sideslip, with the orientation task")
+            else:
+                reason = (f"{prefix}{how}, but force and moment are tied (rank 2, rank-3 "
+                          f"spread {measures['rank3_spread']:.3g}): law C steers the path through "
+                          f"the sideslip, no orientation task")
+        elif turn or turn_rank:
             law, orientation = "C'", False
             previous_axis = previous.forward_axis if previous is not None else None
             alpha = forward_axis(matrix, lower, upper, previous_axis)
-            reason = (f"working thrusters colinear (condition 13: "
-                      f"{measures['non_colinear']:.3g}) and not on one line (condition 24: "
-                      f"{measures['colinear_turn']:.3g}): go forward along "
-                      f"{math.degrees(alpha):.1f} deg and turn")
+            reason = (f"{prefix}the remaining thrusters push along one direction "
+                      f"({math.degrees(alpha):.1f} deg in the body, {spread_text}) but not on "
+                      f"one line (turn spread {measures['turn_spread']:.3g}): they can push "
+                      f"along that axis and turn, so the path is steered through the heading")
+            if "lateral_ratio" in measures:
+                reason += (f"; sideways they manage {max(measures['lateral_capability'], 0):.3g}"
+                           f" N where {measures['demand']:.3g} N is needed")
         else:
             law, orientation, alpha = "none", False, None
-            reason = (f"actuation rank <= 1 (condition 13: {measures['non_colinear']:.3g}, "
-                      f"condition 24: {measures['colinear_turn']:.3g}): the path cannot be "
-                      f"followed")
+            if np.abs(matrix[:2]).max() <= 0.0:
+                what = "no thruster can push any more"
+            else:
+                what = ("the remaining thrusters push along one line (turn spread "
+                        f"{measures['turn_spread']:.3g}): every push comes with the same "
+                        "moment, so neither course nor heading can be steered")
+            reason = f"{prefix}{what}; the path cannot be followed"
         decision = LawDecision(law, orientation, alpha, measures, reason)
         if previous is None or previous.mode != decision.mode:
             self.events.append(SwitchEvent(time, None if previous is None else previous.mode,
