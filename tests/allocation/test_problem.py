@@ -42,7 +42,7 @@ def test_bad_task_inputs():
     with pytest.raises(ValidationError, match="target"):
         al.Task("t", np.eye(3), [1, 2])
     with pytest.raises(ValidationError, match="priority"):
-        al.Task("t", np.eye(3), [1, 2, 3], priority=0)
+        al.Task("t", np.eye(3), [1, 2, 3], priority=-1)
     with pytest.raises(ValidationError, match="NaN|finite"):
         al.Task("t", [[1, np.nan]], [1])
     with pytest.raises(ValidationError, match="columns"):

@@ -171,7 +171,7 @@ def test_task_validation():
     with pytest.raises(ValueError):
         Task("x", np.ones((1, 3)), [np.nan])
     with pytest.raises(ValueError):
-        Task("x", np.ones((1, 3)), [0.0], priority=0)
+        Task("x", np.ones((1, 3)), [0.0], priority=-1)
     with pytest.raises(ValueError):
         Task("x", np.ones((1, 3)), [0.0], weight=-1.0)
     task = Task("x", [1.0, 0.0, 0.0], 2.0)

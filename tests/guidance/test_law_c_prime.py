@@ -162,3 +162,115 @@ def test_low_speed_fallback_is_finite_and_rotated_axis():
 def test_bad_gains_raise(kwargs):
     with pytest.raises(ValueError):
         LawCPrime(VirtualTarget(Line((0, 0), (10, 0))), LapierreAUV(), **kwargs)
+
+
+def _twin_with_bow_thruster(d_bow):
+    """The twin propeller plus a sideways bow thruster at x = 0.8 m, efficiency ``d_bow``."""
+    from varact.plant import Thruster, Vehicle
+
+    twin = twin_propeller()
+    bow = Thruster(0.8, 0.0, math.pi / 2, f_min=-50.0, f_max=50.0, rate_limit=200.0,
+                   name="bow")
+    vehicle = Vehicle([*twin.thrusters, bow], twin.dynamics, name="twin+bow")
+    return vehicle, vehicle.geometry * np.array([1.0, 1.0, d_bow])
+
+
+@pytest.mark.parametrize("allocator", ["hqp", "qp-hard", "qp"])
+def test_weak_off_axis_thruster_pushes_no_lateral_force_under_c_prime(allocator):
+    """Issue 10 item 4: C' entered with a weak bow thruster: the no-lateral-force row holds."""
+    from varact import allocation
+    from varact.allocation import problem_from_tasks
+    from varact.guidance import PathFollower
+
+    vehicle, A = _twin_with_bow_thruster(0.04)
+    follower = PathFollower(Line((-20.0, 0.0), (400.0, 0.0)), vehicle.dynamics, speed=1.5)
+    state = np.array([0.0, 0.3, -0.1, 1.4, 0.02, 0.0])  # near the path: nothing saturates
+    stack = follower.tasks(0.0, state, A, vehicle.lower, vehicle.upper)
+    assert stack.law == "C'"
+    problem = problem_from_tasks(stack, vehicle.dynamics.M, vehicle.dynamics.bias(state), A,
+                                 vehicle.lower, vehicle.upper)
+    if allocator == "qp-hard":
+        result = allocation.get("qp", path="hard").allocate(problem)
+    else:
+        result = allocation.get(allocator).allocate(problem)
+    tau = A @ result.forces
+    # forward axis 0: the lateral force is tau[1]; without the row the allocators use the bow
+    # thruster's moment arm for the yaw task and push sideways
+    tolerance = 1e-6 if allocator != "qp" else 1e-3
+    assert abs(tau[1]) <= tolerance * np.abs(tau).max(), result.forces
+    # the path rows are still delivered (nothing saturates here; weighted qp trades a little
+    # of them against its effort, issue 10 item 2)
+    accelerations = vehicle.dynamics.M_inv @ (tau - vehicle.dynamics.bias(state))
+    for name in ("speed", "course"):
+        assert stack[name].residual(accelerations) == pytest.approx(
+            0.0, abs=1e-4 if allocator != "qp" else 5e-3)
+    assert "lateral" in stack.names and stack["lateral"].priority == 0
+    assert "T3 at 4.8 % of the strongest" in follower.last_reason
+
+
+def test_no_lateral_row_when_the_thrusters_are_exactly_colinear():
+    vehicle = twin_propeller()
+    law = LawCPrime(VirtualTarget(Line((0.0, 0.0), (100.0, 0.0))), vehicle.dynamics, speed=1.5)
+    state = np.array([0.0, 3.0, 0.6, 1.2, 0.2, 0.1])
+    assert law.tasks(0.0, state, 0.0, vehicle.geometry).names == ("speed", "course")
+
+
+def _twin_in_units(length):
+    """The twin propeller with lengths in units of ``1 / length`` m (100: centimetres)."""
+    from varact.plant import Thruster
+
+    mass, inertia = 80.0, 80.0 * 0.5 ** 2 * length ** 2
+    added = np.diag([8.0, 120.0, 1.7 * inertia])
+    total = np.diag([mass, mass, inertia]) + added
+    dynamics = Fossen3DOF(mass, inertia, added_mass=added,
+                          linear_damping=np.diag([77.5, total[1, 1], total[2, 2]]),
+                          quadratic_damping=np.diag([0.0, 0.0, 10.0 * length ** 2]))
+    force = length  # 1 N = length kg (unit)/s^2
+    thrusters = [Thruster(0.0, y * length, 0.0, f_min=-67.0 * force, f_max=120.0 * force)
+                 for y in (-0.395, 0.395)]
+    A = np.column_stack([t.column for t in thrusters])
+    lower = np.array([t.f_min for t in thrusters])
+    upper = np.array([t.f_max for t in thrusters])
+    return dynamics, A, lower, upper
+
+
+@pytest.mark.parametrize("allocator", ["hqp", "qp"])
+def test_c_prime_trade_off_under_saturation_does_not_depend_on_units(allocator):
+    """Issue 10 item 4: the same saturated C' problem in metres and in centimetres."""
+    from varact import allocation
+    from varact.allocation import problem_from_tasks
+
+    forces = {}
+    for length in (1.0, 100.0):
+        dynamics, A, lower, upper = _twin_in_units(length)
+        d = np.array([0.15, 0.15])  # cannot hold 1.5 m/s and turn hard at the same time
+        from varact.guidance import PathFollower
+
+        follower = PathFollower(Line((-20.0 * length, 0.0), (400.0 * length, 0.0)), dynamics,
+                                speed=1.5 * length, approach=ApproachAngle(k_delta=1.0 / length),
+                                law="C'", law_c_prime_options={"min_speed": 0.05 * length})
+        state = np.array([0.0, 4.0 * length, 0.9, 0.6 * length, 0.1 * length, 0.0])
+        stack = follower.tasks(0.0, state, A * d)
+        problem = problem_from_tasks(stack, dynamics.M, dynamics.bias(state), A * d, lower,
+                                     upper, efficiency=d)
+        result = allocation.get(allocator).allocate(problem)
+        forces[length] = result.forces / length
+    # saturated: some thruster at a bound, so speed and course really trade
+    at_bound = np.isclose(forces[1.0], 120.0) | np.isclose(forces[1.0], -67.0)
+    assert at_bound.any(), forces[1.0]
+    assert forces[100.0] == pytest.approx(forces[1.0], rel=1e-4, abs=1e-3)
+
+
+def test_twin_with_weak_bow_thruster_follows_the_line_under_c_prime():
+    """Closed loop: C' with the hard lateral row converges as the plain twin propeller does."""
+    from varact.sim import simulate
+
+    vehicle, _ = _twin_with_bow_thruster(1.0)
+    result = simulate(vehicle, Line((-20.0, 0.0), (400.0, 0.0)), allocator="hqp",
+                      efficiency=[1.0, 1.0, 0.04], initial_state=(0.0, 4.0, 0.5, 1.0, 0.0, 0.0),
+                      duration=40.0)
+    frame = result.timeseries
+    assert set(frame["law"]) == {"C'"}
+    lateral = np.abs(frame["thrust_2"].to_numpy() * 0.04)  # the bow's force, N
+    assert lateral.max() < 1e-6
+    assert abs(frame["y1"].iloc[-1]) < 2e-2 and np.isfinite(frame["y1"]).all()

@@ -209,8 +209,8 @@ class ProblemBuilder:
                 )
             priority = item.priority
             if isinstance(priority, bool) or not isinstance(priority, (int, np.integer)) \
-                    or priority < 1:
-                raise ValidationError(f"task {name!r}: priority", "an integer >= 1", priority)
+                    or priority < 0:
+                raise ValidationError(f"task {name!r}: priority", "an integer >= 0", priority)
             weight = getattr(item, "weight", 1.0)
             if type(weight) is float and weight > 0.0 and weight != math.inf:
                 weights = np.full(k, weight)

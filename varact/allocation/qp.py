@@ -5,10 +5,10 @@ Weighted mode (default) minimises, over the forces within the effective bounds,
     sum_levels gamma^(L-1-j) sum_rows w_r (G_r f - t_r)^2  +  effort terms
 
 (:mod:`varact.allocation.formulation`): one QP per control step. With ``path="hard"`` the
-priority-1 tasks are equalities when attainable, and otherwise the closest attainable values
-(status ``"task_infeasible"``), the other levels weighted below them
-(:mod:`varact.allocation.staged`). The effort (``effort > 0``) makes the solution unique and
-continuous in the data.
+priority-1 tasks (and a law's priority-0 constraint rows) are equalities when attainable, and
+otherwise the closest attainable values (status ``"task_infeasible"``), the other levels
+weighted below them (:mod:`varact.allocation.staged`). The effort (``effort > 0``) makes the
+solution unique and continuous in the data.
 
 Weighted mode trades: when the only thrusters able to do a task are weak and the effort knows
 it (``effort="efficiency"`` in :func:`~varact.allocation.problem_from_tasks`, weight
@@ -43,6 +43,15 @@ from varact.allocation.staged import solve_staged
 from varact.errors import ValidationError
 
 __all__ = ["PrioritisedQP"]
+
+
+def _hard_levels(problem: AllocationProblem) -> int:
+    """Return how many leading levels ``path="hard"`` holds (at least one).
+
+    The constraint level (priority 0, e.g. law C''s no-lateral-force row) and the path level
+    (priority 1).
+    """
+    return max(1, sum(1 for level in problem.levels if level <= 1))
 
 
 class PrioritisedQP(BackendAllocator):
@@ -96,7 +105,8 @@ class PrioritisedQP(BackendAllocator):
         if cached is not None and cached[0] is problem:
             return cached[1]
         if self.path == "hard":
-            factors = priority_row_factors(problem, self.gamma, range(1, len(problem.levels)))
+            factors = priority_row_factors(problem, self.gamma,
+                                           range(_hard_levels(problem), len(problem.levels)))
         else:
             factors = priority_row_factors(problem, self.gamma)
         self._factors = (problem, factors)
@@ -106,7 +116,8 @@ class PrioritisedQP(BackendAllocator):
         """Return the QP solved for ``problem`` (the optimistic one in hard mode)."""
         factors = self.factors(problem)
         if self.path == "hard":
-            rows = np.flatnonzero(problem.held[: problem.level_rows[0].stop])
+            rows = np.flatnonzero(
+                problem.held[: problem.level_rows[_hard_levels(problem) - 1].stop])
             return build_qp(
                 problem,
                 factors,
@@ -139,7 +150,7 @@ class PrioritisedQP(BackendAllocator):
         outcome = solve_staged(
             problem,
             self._stage_run(),
-            1,
+            _hard_levels(problem),
             factors,
             self.effort,
             lo_x,
@@ -151,11 +162,12 @@ class PrioritisedQP(BackendAllocator):
         if outcome.failed:
             raise SolveFailed(f"{self.solver_name} returned no solution")
         x = outcome.x
-        names = tuple(t.name for t in problem.tasks if t.priority == problem.levels[0])
+        hard = _hard_levels(problem)
+        names = tuple(t.name for t in problem.tasks if t.priority <= problem.levels[hard - 1])
         names = names if outcome.infeasible_levels else ()
         if not self.need_key:
             return ConvexSolution(x, (), names)
-        top = problem.level_rows[0]
+        top = slice(0, problem.level_rows[hard - 1].stop)
         r = problem.Gs[top] @ x - problem.target[top]
         key = (
             float(problem.row_weights[top] @ (r * r)),

@@ -33,7 +33,8 @@ class Task:
     target
         Wanted value of ``G f``, shape ``(k,)``, same unit as the rows of ``G``.
     priority
-        Priority level, an integer >= 1; 1 is the most important.
+        Priority level, an integer >= 0; the smallest is the most important (0: a guidance
+        law's constraint rows, 1: the path tasks, 2: optional tasks).
     weight
         Weight of the rows inside their level: a positive scalar or one positive value per row.
         Dimensionless; it multiplies the squared residual of the row.
@@ -76,10 +77,10 @@ class Task:
                 f"shape {np.shape(target)}",
             )
         if isinstance(priority, bool) or not isinstance(priority, (int, np.integer)):
-            raise ValidationError(f"task {name!r}: priority", "an integer >= 1", priority)
-        if priority < 1:
+            raise ValidationError(f"task {name!r}: priority", "an integer >= 0", priority)
+        if priority < 0:
             raise ValidationError(
-                f"task {name!r}: priority", "an integer >= 1 (1 = most important)", priority
+                f"task {name!r}: priority", "an integer >= 0 (0 = most important)", priority
             )
         weights = np.array(as_finite_array(f"task {name!r}: weight", weight), dtype=float)
         if weights.ndim == 0:

@@ -227,7 +227,7 @@ class PathFollower:
             law = self._law_c_prime(decision.forward_axis)
             if isinstance(law, LawCPrime):
                 try:
-                    stack = law.tasks(t, state, self.s)
+                    stack = law.tasks(t, state, self.s, A)
                 except LawUnavailableError as error:
                     reason = str(error)
                 else:

@@ -21,6 +21,27 @@ solved exactly. For the AUV of Lapierre and Soetanto with ``alpha = 0``,
 ``1 + b1 = 1 - (m_ur / m_v) cos^2 beta``, the factor of the paper: it needs ``m_ur / m_v < 1``
 (a preferential direction). For a frictionless symmetric rigid body it is ``sin^2(beta - alpha)``,
 zero when moving along the forward axis: C' cannot work there and the law says so.
+
+Enforcing the premise. The prediction of ``beta_dd`` assumes no force across rho. When C' is
+entered with weak off-axis thrusters still working (the selector found the lateral authority
+too small for law C, but not zero), an allocator would otherwise use them for the yaw task and
+push sideways. Given the actuation matrix, :meth:`LawCPrime.tasks` therefore adds the row
+``lateral``: ``w^T M nu_dot = -w^T n`` (i.e. ``w^T A f = 0``, no force across rho) at priority 0,
+the constraint level above the path. ``hqp`` and ``qp(path="hard")`` hold it as an equality
+(it is always attainable by ``f = 0`` within the bounds, and within the rate limits once the
+previous command has no lateral part), weighted ``qp`` weighs it ``gamma`` above the path. The
+row is left out when no working thruster can push across rho (exactly colinear thrusters): it
+would be ``0 = 0``.
+
+Normalised rows. ``speed`` is in m/s^2 and ``course`` in rad/s^2; unit weights would make
+their trade-off under saturation depend on the units (feet instead of metres weighs the speed
+row ten times more). Each row is weighted by ``1 / scale^2`` with a scale of its own units:
+``speed_scale = k_u u_ref`` (the acceleration the speed loop asks for when the speed is off by
+its whole reference) and ``course_scale = k0 theta_a`` (the yaw acceleration the course loop
+asks for when the course is off by the largest approach angle), so a weighted residual is a
+fraction of what the loop normally asks for, the same in any units. ``lateral`` is divided by
+``|w^T M|`` (a lateral acceleration) and weighted like ``speed``. The user's ``weights``
+multiply these.
 """
 
 from __future__ import annotations
@@ -84,6 +105,7 @@ class ForwardTurnModel:
                 f"sway-yaw inertia coupling (x_g = 0, no Y_rdot/N_vdot added mass), or refer "
                 f"the motion to the point where the coupling vanishes."
             )
+        self.lateral_inertia = lateral.copy()
         E = np.array([[c, s, 0.0], [0.0, 0.0, 1.0], lateral])
         if abs(np.linalg.det(E)) <= 1e-12 * scale:
             raise LawUnavailableError(
@@ -162,7 +184,11 @@ class LawCPrime:
         Smallest acceptable preferential-direction factor (default 0.05); closer to zero the
         law raises :class:`~varact.errors.LawUnavailableError` rather than dividing by it.
     weights
-        Weights of the ``speed`` and ``course`` tasks (default 1, 1).
+        Relative weights of the ``speed`` and ``course`` tasks (default 1, 1), multiplying
+        the normalisation ``1 / scale^2`` (module docstring).
+    row_scales
+        ``(speed_scale [m/s^2], course_scale [rad/s^2])``; default ``(k_u u_ref(0),
+        k0 theta_a)``.
 
     Raises
     ------
@@ -188,6 +214,7 @@ class LawCPrime:
         min_speed: float = 0.05,
         factor_tolerance: float = 0.05,
         weights: tuple[float, float] = (1.0, 1.0),
+        row_scales: tuple[float, float] | None = None,
     ):
         if not isinstance(target, VirtualTarget):
             raise ValidationError("target", "a VirtualTarget", target)
@@ -204,6 +231,16 @@ class LawCPrime:
         if len(weights) != 2:
             raise ValidationError("weights", "two positive weights (speed, course)", weights)
         self.weights = tuple(check_positive(f"weights[{i}]", w) for i, w in enumerate(weights))
+        if row_scales is None:
+            row_scales = (self.k_u * abs(float(self.speed(0.0)[0])),
+                          self.k0 * self.approach.theta_a)
+        if len(row_scales) != 2:
+            raise ValidationError("row_scales", "two positive scales (speed [m/s^2], course "
+                                  "[rad/s^2])", row_scales)
+        self.row_scales = tuple(check_positive(f"row_scales[{i}]", value)
+                                for i, value in enumerate(row_scales))
+        self._row_weights = (self.weights[0] / self.row_scales[0] ** 2,
+                             self.weights[1] / self.row_scales[1] ** 2)
         self.dynamics = dynamics
         self.model = ForwardTurnModel(dynamics, forward_axis)
         self._check_preferential_direction()
@@ -217,7 +254,25 @@ class LawCPrime:
         """A copy of this law for another forward axis (same gains)."""
         return LawCPrime(self.target, self.dynamics, forward_axis, self.speed, self.k_u,
                          self.k1, self.k0, self.approach, self.min_speed, self.factor_tolerance,
-                         self.weights)
+                         self.weights, self.row_scales)
+
+    def lateral_task(self, state: ArrayLike, A: ArrayLike) -> Task | None:
+        """The hard ``lateral`` row (no force across the forward axis), or None if moot.
+
+        ``(w^T M / |w^T M|) nu_dot = -w^T n / |w^T M|`` at priority 0; None when no column of
+        ``A`` (3 x n) pushes across rho by more than ``1e-9`` of the strongest push.
+        """
+        matrix = np.asarray(A, dtype=float)
+        w = self.model.w
+        across = np.abs(w @ matrix)
+        top = float(np.abs(matrix[:2]).max()) if matrix.size else 0.0
+        if top <= 0.0 or float(across.max()) <= 1e-9 * top:
+            return None
+        lateral = self.model.lateral_inertia
+        size = float(np.linalg.norm(lateral))
+        bias = np.asarray(self.dynamics.bias(np.asarray(state, dtype=float)), dtype=float)
+        return Task._trusted("lateral", (lateral / size).reshape(1, 3),
+                             np.array([-float(w @ bias) / size]), 0, self._row_weights[0])
 
     def _check_preferential_direction(self) -> None:
         speed = self.speed(0.0)[0]
@@ -248,14 +303,19 @@ class LawCPrime:
                 f"{ratio}. Use a model with sway harder than surge, or actuation for law C."
             )
 
-    def tasks(self, t: float, state: ArrayLike, s: float) -> TaskStack:
+    def tasks(self, t: float, state: ArrayLike, s: float,
+              A: ArrayLike | None = None) -> TaskStack:
         """Evaluate the law.
+
+        ``A`` (3 x n, optional): the actuation matrix; with it the hard ``lateral`` row is
+        added when some thruster can push across the forward axis (module docstring).
 
         Returns
         -------
         TaskStack
-            ``speed`` (row ``[cos a, sin a, 0]``) and ``course`` (row ``[0, 0, 1]``), both
-            priority 1. ``info`` holds ``beta_dot``, ``beta_ddot`` (at the returned r_dot),
+            ``lateral`` (priority 0, when applicable), ``speed`` (row ``[cos a, sin a, 0]``)
+            and ``course`` (row ``[0, 0, 1]``), both priority 1, weighted ``weight / scale^2``.
+            ``info`` holds ``beta_dot``, ``beta_ddot`` (at the returned r_dot),
             ``factor``, ``psi_dot``, ``delta``, ``delta_dot``, ``delta_ddot``.
 
         Raises
@@ -274,7 +334,12 @@ class LawCPrime:
         forward_jerk = u_ref_ddot - self.k_u * forward
         nu = errors.nu
         delta, delta_dot, _ = self.approach.rates(errors.y1, errors.y1_dot)
-        w_speed, w_course = self.weights
+        w_speed, w_course = self._row_weights
+        head: tuple[Task, ...] = ()
+        if A is not None:
+            lateral = self.lateral_task((x, y, theta_m, u, v, r), A)
+            if lateral is not None:
+                head = (lateral,)
         speed_task = Task._trusted("speed", np.array([[ca, sa, 0.0]]), np.array([forward]), 1,
                                    w_speed)
         finished = errors.at_end and self.target.end == "stop"
@@ -282,7 +347,7 @@ class LawCPrime:
             heading_d = errors.theta_c + delta - alpha
             r_dot = -self.k1 * r + self.k0 * wrap_angle(heading_d - theta_m)
             course = Task._trusted("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
-            return TaskStack((speed_task, course), self.name, errors, finished,
+            return TaskStack((*head, speed_task, course), self.name, errors, finished,
                              {"delta": delta, "delta_dot": delta_dot, "low_speed": True})
         state_array = np.array([x, y, theta_m, u, v, r])
         nu_dot_0, nu_dot_1, uv_dd_0, uv_dd_1 = self.model.accelerations(
@@ -326,7 +391,7 @@ class LawCPrime:
             "psi_dot": psi_dot, "nu_dot": nu_dot, "u_rho_dot_d": forward, "r_dot_d": r_dot,
             "low_speed": False,
         }
-        return TaskStack((speed_task, course), self.name, errors, finished, info)
+        return TaskStack((*head, speed_task, course), self.name, errors, finished, info)
 
     def __repr__(self) -> str:
         return (f"LawCPrime({self.target!r}, forward_axis={self.forward_axis:g}, "

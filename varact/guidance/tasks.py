@@ -36,7 +36,9 @@ class Task:
     target
         Wanted values (k,), in the units of the rows (m/s^2 for a unit row on ``u_dot``).
     priority
-        Level, an integer >= 1; 1 is the highest (path tasks), 2 the optional ones.
+        Level, an integer >= 0: 0 the constraint level (rows a law's premise needs, e.g. the
+        no-lateral-force row of law C'; held as equalities by the strict allocators), 1 the
+        path tasks, 2 the optional ones.
     weight
         Positive weight of the rows inside their level: a scalar or (k,).
     """
@@ -63,8 +65,8 @@ class Task:
             raise ValidationError(f"task {self.name!r}", "finite S and target",
                                   f"S={S}, target={target}")
         if isinstance(self.priority, bool) or not isinstance(self.priority, (int, np.integer)) \
-                or self.priority < 1:
-            raise ValidationError(f"task {self.name!r} priority", "an integer >= 1",
+                or self.priority < 0:
+            raise ValidationError(f"task {self.name!r} priority", "an integer >= 0",
                                   self.priority)
         weight = self.weight
         if np.ndim(weight) == 0:
@@ -154,7 +156,7 @@ class TaskStack:
 
     @property
     def priorities(self) -> tuple[int, ...]:
-        """Distinct priority levels, highest (1) first."""
+        """Distinct priority levels, highest (0 or 1) first."""
         return tuple(sorted({task.priority for task in self.tasks}))
 
     def level(self, priority: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
