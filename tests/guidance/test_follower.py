@@ -86,17 +86,25 @@ def test_twin_propeller_uses_c_prime_and_converges():
     assert stacks[-1].law == "C'" and abs(stacks[-1].errors.y1) < 2e-2
 
 
-def test_c_prime_unavailable_for_frictionless_body_is_reported_not_raised():
+def test_c_prime_unavailable_for_frictionless_body_uses_vectoring_then_safe_stop():
     thrusters = [Thruster.from_polar(1.0, b, -math.pi / 2, f_min=-2.0, f_max=2.0)
                  for b in (math.pi / 2, -math.pi / 2)]
     A = np.column_stack([t.column for t in thrusters])
     follower = PathFollower(Line((0, 0), (100, 0)), RigidBody(), speed=1.0)
-    stack = follower.tasks(0.0, np.array([1.0, 2.0, 0.0, 1.0, 0.0, 0.0]), A)
-    assert stack.law == "none" and len(stack) == 0
-    assert "preferential direction" in stack.info["reason"]
-    assert follower.events[-1].new == "none"
-    single = follower.tasks(0.1, np.array([1.0, 2.0, 0.0, 1.0, 0.0, 0.0]), A * [1.0, 0.0])
+    state = np.array([1.0, 2.0, 0.3, 1.0, 0.0, 0.0])
+    stack = follower.tasks(0.0, state, A)
+    assert stack.law == "vectoring" and stack.names == ("thrust", "heading")
+    assert "preferential direction" in follower.last_reason
+    assert "law vectoring" in follower.last_reason
+    assert follower.events[-1].new == "vectoring"
+    single = follower.tasks(0.1, state, A * [1.0, 0.0])
     assert single.law == "none" and "cannot be followed" in single.info["reason"]
+    assert "T2 lost" in single.info["reason"]
+    # the safe stop: slow down and hold the heading it had, never an empty stack
+    assert single.names == ("slow-down", "hold-heading")
+    assert single["slow-down"].target == pytest.approx([-0.5 * 1.0, 0.0])
+    assert single.info["theta_d"] == pytest.approx(0.3)
+    assert follower.tasks(0.2, state, A * 0.0).names == ()
 
 
 def test_crab3_uniformly_weakened_keeps_law_c_and_the_circle():
@@ -114,3 +122,26 @@ def test_crab3_uniformly_weakened_keeps_law_c_and_the_circle():
     y1 = np.abs(result.timeseries["y1"].to_numpy())
     assert np.isfinite(y1).all() and y1[-500:].max() < 1e-3
     assert result.timeseries["s"].iloc[-1] > 20.0  # the target went round
+
+
+def test_vectored_rov_pair_only_started_off_the_line_converges():
+    """Issue 12 reproducer: an antiparallel pair, no preferential direction, 2 m off a line.
+
+    Built inline (the ``vectored_rov`` preset's numbers) so that it runs on the original code,
+    where the follower entered "none" and the vehicle stayed 2 m off.
+    """
+    from varact.plant import Fossen3DOF, Vehicle
+    from varact.sim import simulate
+
+    corners = ((0.2, 0.1, 0.25 * math.pi), (0.2, -0.1, -0.25 * math.pi),
+               (-0.2, 0.1, 0.75 * math.pi), (-0.2, -0.1, -0.75 * math.pi))
+    thrusters = [Thruster(x, y, a, f_min=-40.0, f_max=40.0, rate_limit=200.0)
+                 for x, y, a in corners]
+    dynamics = Fossen3DOF(12.0, 0.3, added_mass=np.diag([6.0, 6.0, 0.2]),
+                          linear_damping=np.diag([10.0, 10.0, 1.0]))
+    vehicle = Vehicle(thrusters, dynamics, name="rov")
+    result = simulate(vehicle, Line((0.0, 0.0), (400.0, 0.0)), efficiency=[1.0, 0.0, 0.0, 1.0],
+                      initial_state=(0.0, 2.0, 0.0, 0.0, 0.0, 0.0), duration=30.0)
+    y1 = result.timeseries["y1"].to_numpy()
+    assert np.isfinite(y1).all() and abs(y1[-1]) < 1e-2
+    assert result.timeseries["s"].iloc[-1] > 20.0

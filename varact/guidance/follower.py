@@ -3,8 +3,18 @@
 :class:`PathFollower` is what a closed loop calls once per control step: it keeps the target's
 arc length ``s``, asks a :class:`LawSelector` which law the current actuation allows, and
 evaluates :class:`LawC` (with or without orientation) or :class:`LawCPrime` (with the forward
-axis the selector found). When no law applies (rank <= 1, or C' impossible for this model) it
-returns an empty task stack with law ``"none"`` and records why, instead of raising.
+axis the selector found). When C' is impossible for the dynamics model (no preferential
+direction) it uses :class:`LawVectoring` on the same axis: mode ``"vectoring"``.
+
+Mode ``"none"`` only when nothing can be steered (no force, or every push tied to the same
+moment). The follower then returns the *safe stop* tasks (law ``"none"``, never an empty stack
+while some thruster works): ``slow-down`` ``(u_dot, v_dot) = -k_stop (u, v)`` and ``hold-heading``
+``r_dot = k0 wrap(theta_hold - theta) - k1 r`` (``theta_hold``: the heading when "none" was
+entered), both at priority 1 and weighted by ``1 / scale^2`` (``k_stop U``, ``k0 theta_a``), so
+the allocator does what the remaining thruster can to stop and not spin, within its rate limits
+(the allocation problem carries them). With no working thruster at all the stack is empty. A
+closed loop that sees ``"none"`` knows the path is not being followed (``varact run`` exits with
+status 3).
 """
 
 from __future__ import annotations
@@ -15,16 +25,18 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from varact._validation import as_finite_float
+from varact._validation import as_finite_float, check_positive
 from varact.errors import LawUnavailableError, ValidationError
 from varact.guidance.approach import ApproachAngle
+from varact.guidance.frenet import wrap_angle
 from varact.guidance.law_c import LawC
 from varact.guidance.law_c_prime import LawCPrime
+from varact.guidance.law_vectoring import LawVectoring
 from varact.guidance.orientation import OrientationTarget
 from varact.guidance.paths.base import Path
 from varact.guidance.selector import LawDecision, LawSelector, SwitchEvent
 from varact.guidance.speed import SpeedReference, as_speed_reference
-from varact.guidance.tasks import TaskStack
+from varact.guidance.tasks import Task, TaskStack
 from varact.guidance.virtual_target import VirtualTarget
 
 __all__ = ["PathFollower"]
@@ -54,12 +66,17 @@ class PathFollower:
     k_s, end
         Virtual-target gain [1/s] and end behaviour when ``path`` is a path.
     law
-        ``"auto"`` (default: the selector decides at every step), or ``"C"`` / ``"C'"`` to
-        force one law whatever the actuation (``"C"`` then keeps its orientation task).
+        ``"auto"`` (default: the selector decides at every step), or ``"C"`` / ``"C'"`` /
+        ``"vectoring"`` to force one law whatever the actuation (``"C"`` then keeps its
+        orientation task).
     forward_axis
         Forward axis [rad] of a forced law C' (default 0).
     thruster_names
         Names used in the selector's reasons (default: the selector's own, else T1..Tn).
+    vectoring_options
+        Extra keyword arguments for :class:`LawVectoring` (``k_v``, ``k1``, ``k0``, ...).
+    k_stop
+        Deceleration gain [1/s] of the safe stop in mode ``"none"`` (default 0.5).
 
     Attributes
     ----------
@@ -84,6 +101,8 @@ class PathFollower:
         law: str = "auto",
         forward_axis: float = 0.0,
         thruster_names: Sequence[str] | None = None,
+        vectoring_options: Mapping[str, Any] | None = None,
+        k_stop: float = 0.5,
     ):
         if isinstance(path, VirtualTarget):
             self.target = path
@@ -100,12 +119,13 @@ class PathFollower:
         self._prime_options = dict(law_c_prime_options or {})
         self._prime: LawCPrime | None = None
         self._prime_error: str | None = None
+        self._prime_failures: dict[float, str] = {}
         self.s: float | None = None
         self.events: list[SwitchEvent] = []
         self._mode: str | None = None
         self.decision: LawDecision | None = None
-        if law not in ("auto", "C", "C'"):
-            raise ValidationError("law", "'auto', 'C' or \"C'\"", law)
+        if law not in ("auto", "C", "C'", "vectoring"):
+            raise ValidationError("law", "'auto', 'C', \"C'\" or 'vectoring'", law)
         self.law = law
         self.forward_axis = as_finite_float("forward_axis", forward_axis)
         if law == "C'":  # fail now, with the explanation, rather than at the first step
@@ -115,10 +135,17 @@ class PathFollower:
         self._last_A: NDArray[np.float64] | None = None
         self._last_reason = ""
         self.thruster_names = None if thruster_names is None else list(thruster_names)
+        self._vectoring_options = dict(vectoring_options or {})
+        self._vectoring: LawVectoring | None = None
+        self.k_stop = check_positive("k_stop", k_stop)
+        self._hold_heading: float | None = None
 
     @property
     def mode(self) -> str | None:
-        """Current mode: ``"C+orientation"``, ``"C"``, ``"C'"`` or ``"none"`` (None before)."""
+        """Current mode: ``"C+orientation"``, ``"C"``, ``"C'"``, ``"vectoring"`` or ``"none"``.
+
+        None before the first step.
+        """
         return self._mode
 
     @property
@@ -127,7 +154,8 @@ class PathFollower:
         return self._last_reason
 
     @classmethod
-    def with_law(cls, law: LawC | LawCPrime, dynamics: object | None = None) -> PathFollower:
+    def with_law(cls, law: LawC | LawCPrime | LawVectoring,
+                 dynamics: object | None = None) -> PathFollower:
         """A follower that always runs the given law object (its target, gains, orientation)."""
         if isinstance(law, LawC):
             follower = cls(law.target, dynamics, speed=law.speed, approach=law.approach,
@@ -140,7 +168,12 @@ class PathFollower:
             follower.law = "C'"
             follower.forward_axis = law.forward_axis
             return follower
-        raise ValidationError("law", "a LawC or LawCPrime", law)
+        if isinstance(law, LawVectoring):
+            follower = cls(law.target, law.dynamics, speed=law.speed, approach=law.approach,
+                           law="vectoring", forward_axis=law.forward_axis)
+            follower._vectoring = law
+            return follower
+        raise ValidationError("law", "a LawC, LawCPrime or LawVectoring", law)
 
     def reset(self, state: ArrayLike, s: float | None = None) -> float:
         """Start a mission: the target at ``s`` or at the point closest to the vehicle."""
@@ -150,18 +183,58 @@ class PathFollower:
         self._mode = None
         self._last_A = None
         self.decision = None
+        self._hold_heading = None
         return self.s
 
     def _law_c_prime(self, forward_axis: float) -> LawCPrime | str:
         """The C' law for this axis, or the reason it is unavailable."""
         if self._prime is not None and self._prime.forward_axis == forward_axis:
             return self._prime
+        failure = self._prime_failures.get(forward_axis)
+        if failure is not None:
+            return failure
         try:
             self._prime = LawCPrime(self.target, self.dynamics, forward_axis, speed=self.speed,
                                     approach=self.approach, **self._prime_options)
         except LawUnavailableError as error:
+            self._prime_failures[forward_axis] = str(error)
             return str(error)
         return self._prime
+
+    def _law_vectoring(self, forward_axis: float) -> LawVectoring:
+        """The vectoring law for this axis (built once per axis)."""
+        law = self._vectoring
+        if law is None or law.forward_axis != forward_axis:
+            if law is not None and self.law == "vectoring":
+                law = law.with_forward_axis(forward_axis)
+            else:
+                law = LawVectoring(self.target, self.dynamics, forward_axis, speed=self.speed,
+                                   approach=self.approach, **self._vectoring_options)
+            self._vectoring = law
+        return law
+
+    def safe_stop(self, t: float, state: ArrayLike, A: ArrayLike, reason: str) -> TaskStack:
+        """The tasks of mode ``"none"``: slow down and hold the heading (module docstring)."""
+        x, y, theta, u, v, r = (float(value) for value in np.asarray(state, dtype=float))
+        if self._hold_heading is None:
+            self._hold_heading = theta
+        errors = self.target.errors(state, self.s)
+        info = {"reason": reason, "theta_d": self._hold_heading}
+        matrix = np.asarray(A, dtype=float)
+        if not matrix.size or float(np.abs(matrix).max()) <= 0.0:
+            return TaskStack((), "none", errors, False, info)
+        k1, k0 = self.law_c.k1, self.law_c.k0
+        speed_scale = self.k_stop * max(abs(float(self.speed(t)[0])), 1e-3)
+        heading_scale = k0 * self.approach.theta_a
+        r_dot = k0 * wrap_angle(self._hold_heading - theta) - k1 * r
+        tasks = (
+            Task._trusted("slow-down", np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
+                          np.array([-self.k_stop * u, -self.k_stop * v]), 1,
+                          1.0 / speed_scale ** 2),
+            Task._trusted("hold-heading", np.array([[0.0, 0.0, 1.0]]), np.array([r_dot]), 1,
+                          1.0 / heading_scale ** 2),
+        )
+        return TaskStack(tasks, "none", errors, False, info)
 
     def _record(self, t: float, mode: str, reason: str) -> None:
         if mode != self._mode:
@@ -200,15 +273,16 @@ class PathFollower:
         if self.decision is not None and self._last_A is not None \
                 and matrix.shape == self._last_A.shape and np.array_equal(matrix, self._last_A):
             return self.decision
-        if self.law == "auto":
+        if self.law in ("C'", "vectoring"):
+            decision = LawDecision("C'", False, self.forward_axis, {},
+                                   f"law {self.law} forced")
+        elif self.law == "auto":
             demand = self.demand(t) if lower is not None and upper is not None else None
             decision = self.selector.select(t, matrix, lower, upper, demand,
                                             self.thruster_names)
         elif self.law == "C":
             orientation = self.law_c.orientation is not None
             decision = LawDecision("C", orientation, None, {}, "law C forced")
-        else:
-            decision = LawDecision("C'", False, self.forward_axis, {}, "law C' forced")
         self._last_A = matrix.copy()
         self.decision = decision
         return decision
@@ -220,26 +294,34 @@ class PathFollower:
             self.reset(state)
         decision = self._decide(t, A, lower, upper)
         if decision.law == "C":
+            self._hold_heading = None
             with_orientation = decision.orientation and self.law_c.orientation is not None
             self._record(t, "C+orientation" if with_orientation else "C", decision.reason)
             return self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
         if decision.law == "C'":
-            law = self._law_c_prime(decision.forward_axis)
-            if isinstance(law, LawCPrime):
-                try:
-                    stack = law.tasks(t, state, self.s, A)
-                except LawUnavailableError as error:
-                    reason = str(error)
+            self._hold_heading = None
+            if self.law != "vectoring":
+                law = self._law_c_prime(decision.forward_axis)
+                if isinstance(law, LawCPrime):
+                    try:
+                        stack = law.tasks(t, state, self.s, A)
+                    except LawUnavailableError as error:
+                        why = str(error)
+                    else:
+                        self._record(t, "C'", decision.reason)
+                        return stack
                 else:
-                    self._record(t, "C'", decision.reason)
-                    return stack
+                    why = law
+                reason = (f"{decision.reason}. Law C' is unavailable ({why}); the heading "
+                          f"points the force axis where the path needs force instead (law "
+                          f"vectoring)")
             else:
-                reason = law
-        else:
-            reason = decision.reason
-        self._record(t, "none", reason)
-        errors = self.target.errors(state, self.s)
-        return TaskStack((), "none", errors, False, {"reason": reason})
+                reason = decision.reason
+            vectoring = self._law_vectoring(decision.forward_axis)
+            self._record(t, "vectoring", reason)
+            return vectoring.tasks(t, state, self.s, A)
+        self._record(t, "none", decision.reason)
+        return self.safe_stop(t, state, A, decision.reason)
 
     def advance(self, state: ArrayLike, dt: float, s_dot: float | None = None) -> bool:
         """Move the target one control step ``dt`` [s] (explicit Euler at ``state``).

@@ -20,7 +20,14 @@ from varact.plant.efficiency import (
     StepEfficiency,
     VehicleEfficiency,
 )
-from varact.plant.presets import PRESETS, crab3, seed_auv, supply_vessel, twin_propeller
+from varact.plant.presets import (
+    PRESETS,
+    crab3,
+    seed_auv,
+    supply_vessel,
+    twin_propeller,
+    vectored_rov,
+)
 from varact.plant.thruster import Thruster
 from varact.plant.vehicle import STATE_NAMES, Vehicle
 
@@ -50,4 +57,5 @@ __all__ = [
     "seed_auv",
     "supply_vessel",
     "twin_propeller",
+    "vectored_rov",
 ]

@@ -14,7 +14,7 @@ from varact.plant.efficiency import SpeedDependentEfficiency, VehicleEfficiency
 from varact.plant.thruster import Thruster
 from varact.plant.vehicle import Vehicle
 
-__all__ = ["PRESETS", "crab3", "seed_auv", "supply_vessel", "twin_propeller"]
+__all__ = ["PRESETS", "crab3", "seed_auv", "supply_vessel", "twin_propeller", "vectored_rov"]
 
 
 def _tangential_thrusters(
@@ -131,10 +131,40 @@ def supply_vessel(critical_speed: float = 4.0, minimum_efficiency: float = 0.0) 
                    name="supply_vessel")
 
 
+def vectored_rov(f_max: float = 40.0, rate_limit: float | None = 200.0) -> Vehicle:
+    """A small ROV with four horizontal thrusters vectored at 45 deg, and no preferred direction.
+
+    Thrusters at the corners (x, y) = (+-0.2, +-0.1) m: ``front-port`` (0.2, 0.1) and
+    ``rear-starboard`` (-0.2, -0.1) push along +-45 deg (antiparallel, on the parallel lines
+    x - y = +-0.1 m, so together they give a force along 45 deg and a moment, arm 0.0707 m);
+    ``front-starboard`` (0.2, -0.1) and ``rear-port`` (-0.2, 0.1) along -45 / 135 deg, the other
+    antiparallel pair. All four: rank 3. Losing one pair leaves rank 2, one force axis and a
+    moment: the vectoring law's case.
+
+    Dynamics: :class:`Fossen3DOF` in the spirit of a BlueROV2-class vehicle but made
+    *symmetric* on purpose: m = 12 kg, I_z = 0.3 kg m^2, equal added mass 6 kg in surge and
+    sway (0.2 kg m^2 in yaw), equal linear damping 10 N s/m in surge and sway (1 N m s in yaw),
+    no quadratic damping. Surge and sway are then identical: no preferential direction, law C'
+    is unavailable for every axis (its factor is cos(2 a) (m22 - m11) / ... = 0). Limits
+    chosen: +-40 N per thruster (about 2 m/s top speed against the damping with one pair),
+    rate limit 200 N/s.
+    """
+    corners = (("front-port", 0.2, 0.1, 0.25 * math.pi),
+               ("front-starboard", 0.2, -0.1, -0.25 * math.pi),
+               ("rear-port", -0.2, 0.1, 0.75 * math.pi),
+               ("rear-starboard", -0.2, -0.1, -0.75 * math.pi))
+    thrusters = [Thruster(x, y, angle, f_min=-f_max, f_max=f_max, rate_limit=rate_limit,
+                          name=name) for name, x, y, angle in corners]
+    dynamics = Fossen3DOF(12.0, 0.3, added_mass=np.diag([6.0, 6.0, 0.2]),
+                          linear_damping=np.diag([10.0, 10.0, 1.0]))
+    return Vehicle(thrusters, dynamics, name="vectored_rov")
+
+
 #: name -> preset factory
 PRESETS = {
     "crab3": crab3,
     "seed_auv": seed_auv,
     "twin_propeller": twin_propeller,
     "supply_vessel": supply_vessel,
+    "vectored_rov": vectored_rov,
 }

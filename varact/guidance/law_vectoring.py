@@ -1,0 +1,300 @@
+"""The vectoring law: one force axis and a moment, steered by the heading (docs/laws-vectoring.md).
+
+When the working thrusters push along one body axis ``e_a`` (body angle ``a``) on different
+lines, they give an axial force ``T`` and an independent moment, rank 2. Law C' then steers the
+course through the yaw, which needs a preferential direction of motion; without one (equal
+surge and sway inertia and damping, e.g. a vectored ROV left with an antiparallel pair) it is
+singular. This law instead *points the force axis where the path needs force* and thrusts
+along it, like a hovercraft or a vessel with a single thrust axis.
+
+Outer loop (inertial frame, ``p`` the position, ``R(theta)`` the body-to-inertial rotation):
+
+- wanted course ``chi_d = theta_c + delta(y1)``, wanted velocity ``v_d = U n(chi_d)`` with
+  ``n(x) = (cos x, sin x)``, ``chi_d_dot = kappa s_dot + delta_dot``;
+- wanted acceleration ``a_d = v_d_dot + k_v (v_d - p_dot)``,
+  ``v_d_dot = U_dot n(chi_d) + U chi_d_dot n'(chi_d)``;
+- the body accelerations that realise it, ``nu_dot_d = R^T a_d + r (v, -u)``, and the force
+  they need, ``tau_d = M nu_dot_d + n(nu)`` (planar part ``F_d``, inertial ``R F_d``).
+
+Inner loop: the heading that aligns the axis with that force, ``theta_d = atan2(R F_d) - a``,
+tracked with ``r_dot = theta_d_ddot + k1 (theta_d_dot - r) + k0 wrap(theta_d - theta)`` where
+``theta_d_dot`` and ``theta_d_ddot`` are the rotation rate and acceleration of ``R F_d``
+predicted with the acceleration equal to ``a_d`` (exact on a line or a circle at steady
+state, and whenever the loops track; see :meth:`LawVectoring.wanted_force`).
+
+Tasks (body accelerations, same allocators as C and C'): ``lateral`` (priority 0, the no-force-
+across-the-axis row of C', only when some working thruster can push across it), ``thrust``
+``[cos a, sin a, 0] nu_dot = e_a . nu_dot_d`` and ``heading`` ``[0, 0, 1] nu_dot = r_dot``
+(priority 1), weighted like C' (``1 / scale^2``, ``thrust_scale = k_v U``,
+``heading_scale = k0 theta_a``).
+
+For a vehicle with equal surge and sway inertia and linear damping (no preferential
+direction) the translation ``m p_ddot = -d p_dot + T n(theta + a)`` does not depend on the
+heading except through the thrust direction: with the axis aligned, ``p_ddot = a_d`` exactly,
+the velocity error ``e_v = p_dot - v_d`` obeys ``e_v_dot = -k_v e_v`` and
+``V = (s1^2 + y1^2) / 2`` decreases as for the kinematic law,
+``V_dot = -k_s s1^2 + U y1 sin(delta) <= 0`` once ``e_v = 0``. The docs page gives the cascade
+argument with heading errors and the region where it holds (``|F_d| >= min_force``).
+
+Below ``min_force`` [N] the wanted force has no usable direction (a frictionless vehicle
+cruising straight): the law then keeps the heading it has (``theta_d = theta``, ``r`` damped)
+and still thrusts along the axis.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from varact._validation import as_finite_float, check_nonnegative, check_positive
+from varact.errors import ValidationError
+from varact.guidance._state import unpack_state
+from varact.guidance.approach import ApproachAngle
+from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
+from varact.guidance.speed import SpeedReference, as_speed_reference
+from varact.guidance.tasks import Task, TaskStack
+from varact.guidance.virtual_target import VirtualTarget
+
+__all__ = ["LawVectoring"]
+
+_YAW_ROW = np.array([[0.0, 0.0, 1.0]])
+_YAW_ROW.setflags(write=False)
+
+
+class LawVectoring:
+    """Thrust vectoring by yaw for rank-2 actuation with one force axis (module docstring).
+
+    Parameters
+    ----------
+    target
+        The path with its virtual-target law.
+    dynamics
+        Dynamics model with ``M`` (3 x 3) and ``bias(state)``.
+    forward_axis
+        Body angle ``a`` [rad] of the force axis (the direction the thrusters push harder).
+    speed
+        Speed reference [m/s], > 0 (default 1).
+    k_v
+        Velocity gain [1/s] (default 1).
+    k1, k0
+        Heading gains [1/s, 1/s^2] (default 4 and 4: a critically damped heading loop at
+        2 rad/s, faster than the velocity loop).
+    approach
+        Approach angle (default ``ApproachAngle()``).
+    min_force
+        [N] below which the wanted force has no usable direction (default 1e-6 times
+        ``max(M) * U * k_v``, set at construction).
+    weights
+        Relative weights of ``thrust`` and ``heading`` (default 1, 1).
+    """
+
+    name = "vectoring"
+
+    def __init__(
+        self,
+        target: VirtualTarget,
+        dynamics: object,
+        forward_axis: float = 0.0,
+        speed: float | SpeedReference = 1.0,
+        k_v: float = 1.0,
+        k1: float = 4.0,
+        k0: float = 4.0,
+        approach: ApproachAngle | None = None,
+        min_force: float | None = None,
+        weights: tuple[float, float] = (1.0, 1.0),
+    ):
+        if not isinstance(target, VirtualTarget):
+            raise ValidationError("target", "a VirtualTarget", target)
+        for attribute in ("M", "bias"):
+            if not hasattr(dynamics, attribute):
+                raise ValidationError("dynamics", "a dynamics model with M and bias(state)",
+                                      dynamics)
+        self.target = target
+        self.dynamics = dynamics
+        self.M = np.asarray(dynamics.M, dtype=float)
+        self.alpha = as_finite_float("forward_axis", forward_axis)
+        self.speed = as_speed_reference(speed)
+        self.k_v = check_positive("k_v", k_v)
+        self.k1 = check_positive("k1", k1)
+        self.k0 = check_positive("k0", k0)
+        self.approach = approach if approach is not None else ApproachAngle()
+        if not isinstance(self.approach, ApproachAngle):
+            raise ValidationError("approach", "an ApproachAngle", approach)
+        reference = abs(float(self.speed(0.0)[0]))
+        if min_force is None:
+            min_force = 1e-6 * float(np.abs(self.M).max()) * max(reference, 1e-3) * self.k_v
+        self.min_force = check_nonnegative("min_force", min_force)
+        if len(weights) != 2:
+            raise ValidationError("weights", "two positive weights (thrust, heading)", weights)
+        self.weights = tuple(check_positive(f"weights[{i}]", w) for i, w in enumerate(weights))
+        self.row_scales = (self.k_v * max(reference, 1e-3), self.k0 * self.approach.theta_a)
+        self._row_weights = (self.weights[0] / self.row_scales[0] ** 2,
+                             self.weights[1] / self.row_scales[1] ** 2)
+        c, s = math.cos(self.alpha), math.sin(self.alpha)
+        self._axis_row = np.array([[c, s, 0.0]])
+        self.w = np.array([-s, c, 0.0])
+        self._lateral = self.w @ self.M
+
+    @property
+    def forward_axis(self) -> float:
+        """``a`` [rad]."""
+        return self.alpha
+
+    def with_forward_axis(self, forward_axis: float) -> LawVectoring:
+        """A copy of this law for another force axis (same gains)."""
+        law = LawVectoring(self.target, self.dynamics, forward_axis, self.speed, self.k_v,
+                           self.k1, self.k0, self.approach, self.min_force, self.weights)
+        return law
+
+    def wanted_force(self, t: float, state: ArrayLike, s: float) -> dict[str, float]:
+        """The outer loop at ``state``: wanted course, velocity, acceleration and force.
+
+        Returns a dict with ``chi_d``, ``chi_d_dot``, ``chi_d_ddot`` [rad, rad/s, rad/s^2],
+        ``a_x``, ``a_y`` (wanted inertial acceleration [m/s^2]), ``F_x``, ``F_y`` (wanted
+        inertial planar force [N]), ``F_dot_x``, ``F_dot_y`` [N/s] and ``F_ddot_x``,
+        ``F_ddot_y`` [N/s^2] (its rates, predicted with the acceleration the thrust along the
+        current axis gives, the mean planar inertia and drag slope, and the third derivative
+        of ``chi_d`` neglected), ``nu_dot_u``, ``nu_dot_v`` (the wanted body accelerations),
+        ``delta``, ``delta_dot`` and ``e_v`` (velocity error norm [m/s]).
+        """
+        x, y, theta, u, v, r = unpack_state(state)
+        errors = self.target.errors(state, s)
+        y1_dot = errors.y1_dot
+        speed, speed_dot, _ = self.speed(t)
+        ct, st = math.cos(theta), math.sin(theta)
+        px_dot, py_dot = ct * u - st * v, st * u + ct * v
+        nu = errors.nu
+        delta, delta_dot, _ = self.approach.rates(errors.y1, y1_dot)
+        chi = errors.theta_c + delta
+        chi_dot = errors.kappa * errors.s_dot + delta_dot
+        cc, sc = math.cos(chi), math.sin(chi)
+        vdx, vdy = speed * cc, speed * sc
+        vd_dot_x = speed_dot * cc - speed * chi_dot * sc
+        vd_dot_y = speed_dot * sc + speed * chi_dot * cc
+        ax = vd_dot_x + self.k_v * (vdx - px_dot)
+        ay = vd_dot_y + self.k_v * (vdy - py_dot)
+        # body accelerations realising a_d (r_dot does not change u_dot, v_dot), the force
+        udot = ct * ax + st * ay + r * v
+        vdot = -st * ax + ct * ay - r * u
+        full = np.array([x, y, theta, u, v, r])
+        bias = np.asarray(self.dynamics.bias(full), dtype=float)
+        M = self.M
+        fu = M[0, 0] * udot + M[0, 1] * vdot + bias[0]
+        fv = M[1, 0] * udot + M[1, 1] * vdot + bias[1]
+        Fx, Fy = ct * fu - st * fv, st * fu + ct * fv
+        mass = 0.5 * (M[0, 0] + M[1, 1])
+        damping = self._damping(full)
+        # the acceleration the thrusters will actually give: only the part of F_d along the
+        # current axis (predicting with a_d itself would bias the rates by the heading error)
+        ex, ey = math.cos(theta + self.alpha), math.sin(theta + self.alpha)
+        along = ex * Fx + ey * Fy
+        px_ddot = ax + (along * ex - Fx) / mass
+        py_ddot = ay + (along * ey - Fy) / mass
+        # rates of the errors with that acceleration, then chi_d_ddot
+        if nu > 1e-9 and not errors.at_end:
+            nu_dot = (px_dot * px_ddot + py_dot * py_ddot) / nu
+            course_rate = (px_dot * py_ddot - py_dot * px_ddot) / (nu * nu)
+            psi_dot = course_rate - errors.kappa * errors.s_dot
+            s_ddot = target_acceleration(nu, nu_dot, errors.psi, psi_dot, errors.s1_dot,
+                                         self.target.k_s)
+            _, y1_ddot = error_accelerations(
+                nu, nu_dot, errors.psi, psi_dot, errors.s1, errors.y1, errors.s1_dot, y1_dot,
+                errors.kappa, errors.dkappa, errors.s_dot, s_ddot)
+        else:
+            s_ddot, y1_ddot = 0.0, 0.0
+        _, _, delta_ddot = self.approach.rates(errors.y1, y1_dot, y1_ddot)
+        chi_ddot = errors.dkappa * errors.s_dot ** 2 + errors.kappa * s_ddot + delta_ddot
+        # derivatives of v_d (second derivative of U and third of chi_d neglected)
+        vdd_x = -speed * (chi_ddot * sc + chi_dot * chi_dot * cc) - 2 * speed_dot * chi_dot * sc
+        vdd_y = speed * (chi_ddot * cc - chi_dot * chi_dot * sc) + 2 * speed_dot * chi_dot * cc
+        vddd_x = speed * (-3.0 * chi_dot * chi_ddot * cc + chi_dot ** 3 * sc)
+        vddd_y = speed * (-3.0 * chi_dot * chi_ddot * sc - chi_dot ** 3 * cc)
+        jerk_x = vdd_x + self.k_v * (vd_dot_x - px_ddot)
+        jerk_y = vdd_y + self.k_v * (vd_dot_y - py_ddot)
+        snap_x = vddd_x + self.k_v * (vdd_x - jerk_x)
+        snap_y = vddd_y + self.k_v * (vdd_y - jerk_y)
+        return {"chi_d": chi, "chi_d_dot": chi_dot, "chi_d_ddot": chi_ddot,
+                "a_x": ax, "a_y": ay, "F_x": Fx, "F_y": Fy,
+                "F_dot_x": mass * jerk_x + damping * px_ddot,
+                "F_dot_y": mass * jerk_y + damping * py_ddot,
+                "F_ddot_x": mass * snap_x + damping * jerk_x,
+                "F_ddot_y": mass * snap_y + damping * jerk_y,
+                "nu_dot_u": udot, "nu_dot_v": vdot, "delta": delta, "delta_dot": delta_dot,
+                "e_v": math.hypot(px_dot - vdx, py_dot - vdy)}
+
+    def _damping(self, state: NDArray[np.float64]) -> float:
+        """Mean planar drag slope [N s/m] at ``state`` (from the bias Jacobian when known)."""
+        jacobian = getattr(self.dynamics, "bias_jacobian", None)
+        if jacobian is None:
+            return 0.0
+        J = np.asarray(jacobian(state), dtype=float)
+        return 0.5 * float(J[0, 0] + J[1, 1])
+
+    def tasks(self, t: float, state: ArrayLike, s: float,
+              A: ArrayLike | None = None) -> TaskStack:
+        """Evaluate the law.
+
+        ``A`` (3 x n, optional) adds the hard ``lateral`` row when some working thruster can
+        push across the axis.
+
+        Returns
+        -------
+        TaskStack
+            ``lateral`` (priority 0, when applicable), ``thrust`` and ``heading``
+            (priority 1). ``info``: ``theta_d``, ``heading_error``, ``F_d`` (norm [N]),
+            ``delta``, ``delta_dot``, ``e_v`` [m/s], ``aligned`` (False below ``min_force``).
+        """
+        t = as_finite_float("t", t)
+        x, y, theta, u, v, r = unpack_state(state)
+        errors = self.target.errors(state, s)
+        wanted = self.wanted_force(t, (x, y, theta, u, v, r), s)
+        Fx, Fy = wanted["F_x"], wanted["F_y"]
+        force2 = Fx * Fx + Fy * Fy
+        force = math.sqrt(force2)
+        if force > self.min_force:
+            theta_d = math.atan2(Fy, Fx) - self.alpha
+            Fdx, Fdy = wanted["F_dot_x"], wanted["F_dot_y"]
+            cross = Fx * Fdy - Fy * Fdx
+            theta_d_dot = cross / force2
+            theta_d_ddot = ((Fx * wanted["F_ddot_y"] - Fy * wanted["F_ddot_x"]) / force2
+                            - 2.0 * (Fx * Fdx + Fy * Fdy) * cross / (force2 * force2))
+            heading_error = wrap_angle(theta_d - theta)
+            aligned = True
+        else:  # no usable direction: keep the heading, damp the turn rate
+            theta_d, theta_d_dot, theta_d_ddot, heading_error, aligned = \
+                theta, 0.0, 0.0, 0.0, False
+        r_dot = theta_d_ddot + self.k1 * (theta_d_dot - r) + self.k0 * heading_error
+        c, s_a = math.cos(self.alpha), math.sin(self.alpha)
+        axial = c * wanted["nu_dot_u"] + s_a * wanted["nu_dot_v"]
+        w_thrust, w_heading = self._row_weights
+        tasks: list[Task] = []
+        if A is not None:
+            lateral = self._lateral_task((x, y, theta, u, v, r), A)
+            if lateral is not None:
+                tasks.append(lateral)
+        tasks.append(Task._trusted("thrust", self._axis_row, np.array([axial]), 1, w_thrust))
+        tasks.append(Task._trusted("heading", _YAW_ROW, np.array([r_dot]), 1, w_heading))
+        finished = errors.at_end and self.target.end == "stop"
+        info = {"theta_d": theta_d, "theta_d_dot": theta_d_dot, "heading_error": heading_error,
+                "F_d": force, "theta_d_ddot": theta_d_ddot, "delta": wanted["delta"],
+                "delta_dot": wanted["delta_dot"],
+                "e_v": wanted["e_v"], "aligned": aligned, "r_dot_d": r_dot,
+                "axial_d": axial}
+        return TaskStack(tuple(tasks), self.name, errors, finished, info)
+
+    def _lateral_task(self, state: tuple[float, ...], A: ArrayLike) -> Task | None:
+        matrix = np.asarray(A, dtype=float)
+        across = np.abs(self.w @ matrix)
+        top = float(np.abs(matrix[:2]).max()) if matrix.size else 0.0
+        if top <= 0.0 or float(across.max()) <= 1e-9 * top:
+            return None
+        size = float(np.linalg.norm(self._lateral))
+        bias = np.asarray(self.dynamics.bias(np.asarray(state, dtype=float)), dtype=float)
+        return Task._trusted("lateral", (self._lateral / size).reshape(1, 3),
+                             np.array([-float(self.w @ bias) / size]), 0, self._row_weights[0])
+
+    def __repr__(self) -> str:
+        return (f"LawVectoring({self.target!r}, forward_axis={self.alpha:g}, "
+                f"speed={self.speed!r}, k_v={self.k_v:g}, k1={self.k1:g}, k0={self.k0:g})")
