@@ -122,14 +122,9 @@ def test_velocity_error_decays_at_k_v():
     assert np.abs(e_v - predicted).max() < 0.05 * e_v[0]
 
 
-def test_on_a_circle_the_steady_error_is_inside_the_zero_order_hold_band():
-    """Steady circle: the feed-forward is exact; only the held command lags the turning force.
-
-    Band (docs/laws-vectoring.md): the wanted force turns by kappa U dt per control step, so
-    the held thrust is misaligned by kappa U dt / 2 on average, a lateral force error
-    |F_d| kappa U dt / 2; the velocity loop turns it into e_v = that / (m k_v + d) and the
-    approach angle balances it at y1 = e_v / (U theta_a k_delta). We allow three times that.
-    """
+def test_on_a_circle_the_steady_state_is_exact():
+    """Steady circle: the feed-forward is exact, the held command is a body force that turns with
+    the body, so the equilibrium y1 = 0 is exact (docs/laws-vectoring.md, the band)."""
     vehicle = vectored_rov()
     radius, speed, dt = 10.0, 1.0, 0.01
     law = LawVectoring(VirtualTarget(Circle((0.0, 0.0), radius)), vehicle.dynamics,
@@ -137,13 +132,9 @@ def test_on_a_circle_the_steady_error_is_inside_the_zero_order_hold_band():
     state = np.array([radius + 2.0, 0.0, math.pi / 2, 0.0, 0.0, 0.0])
     times, states, arcs, stacks = closed_loop(law, vehicle, state, 60.0, dt=dt)
     y1 = np.array([stack.errors.y1 for stack in stacks])
-    m, damping = vehicle.dynamics.M[0, 0], 10.0
-    force = math.hypot(damping * speed, m * speed ** 2 / radius)
-    kappa = 1.0 / radius
-    e_v = force * kappa * speed * dt / 2 / (m * law.k_v + damping)
-    band = 3 * e_v / (speed * law.approach.theta_a * law.approach.k_delta)
     steady = np.abs(y1[times > 40.0])
-    assert steady.max() < band, (steady.max(), band)
+    assert steady.max() < 1e-8
+    assert abs(y1[0]) > 1.0  # it started 2 m off
     assert np.isfinite(states).all()
     assert np.all(np.diff(arcs) > 0) and (arcs[-1] - arcs[0]) > 0.9 * speed * 60.0 - 5.0
 
@@ -156,8 +147,9 @@ def test_on_a_circle_the_steady_error_is_inside_the_zero_order_hold_band():
 def test_vectored_rov_losing_a_pair_keeps_following(path, start):
     """Issue 12: down to the antiparallel pair at t = 10 s, the path is still followed.
 
-    Band: the zero-order-hold band of the circle test (a few 1e-4 m, and 0 on a line) plus
-    the allocators' effort trade-off; we ask 2 mm after the transient.
+    Band (docs/laws-vectoring.md): |y1| = eps |F_d| / ((m k_v + d) U theta_a k_delta) = 0.23 eps
+    m on this circle for a relative thrust-task residual eps; the default weighted qp's effort
+    trade-off gives eps ~ 5e-4. We allow eps up to 1 %: 2 mm after the transient.
     """
     from varact.plant.efficiency import StepEfficiency
     from varact.sim import simulate

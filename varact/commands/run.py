@@ -1,4 +1,9 @@
-"""``varact run SCENARIO``: run one scenario, print its metrics, write its outputs."""
+"""``varact run SCENARIO``: run one scenario, print its metrics, write its outputs.
+
+Exit status: 0 the path was followed; 1 the run diverged (unless the scenario expects it);
+2 bad input; 3 the path was not followed for part of the run: the guidance was in mode
+``"none"`` (nothing could be steered, the vehicle only slowed down and held its heading).
+"""
 
 from __future__ import annotations
 
@@ -38,4 +43,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"  t = {event.time:8.2f} s  {event.kind:13s} {event.description}")
     written = write_run(result, out, figures=not args.no_figures, animation=args.animate)
     print(f"wrote {len(written)} files to {out}")
-    return 1 if result.metrics.get("diverged") and not scenario.expect.get("may_diverge") else 0
+    if result.metrics.get("diverged") and not scenario.expect.get("may_diverge"):
+        return 1
+    laws = result.timeseries["law"] if "law" in result.timeseries else ()
+    if any(law == "none" for law in laws):
+        print("the path was not followed: the guidance found nothing it could steer "
+              "(mode 'none'); exit status 3")
+        return NOT_FOLLOWED
+    return 0
+
+
+#: exit status when the guidance was in mode "none" for part of the run
+NOT_FOLLOWED = 3

@@ -2,8 +2,10 @@
 
 Data flow: a :class:`VirtualTarget` on a path gives the path-following errors
 (:class:`PathErrors`); a law (:class:`LawC` for two or more non-colinear thrusters,
-:class:`LawCPrime` for colinear ones) turns them into a :class:`TaskStack` of tasks on the
-body accelerations ``(u_dot, v_dot, r_dot)``, which allocation turns into thruster forces.
+:class:`LawCPrime` for colinear ones with a preferential direction of motion,
+:class:`LawVectoring` for colinear ones without) turns them into a :class:`TaskStack` of
+tasks on the body accelerations ``(u_dot, v_dot, r_dot)``, which allocation turns into
+thruster forces.
 :class:`LawSelector` picks the law from the current actuation matrix.
 
 Equations: DESIGN.md (section guidance) and the source report, sections 2.1-3.3.
@@ -24,6 +26,7 @@ from varact.guidance.frenet import (
 from varact.guidance.kinematic import KinematicCourseLaw, lyapunov
 from varact.guidance.law_c import LawC
 from varact.guidance.law_c_prime import ForwardTurnModel, LawCPrime, preferential_direction_factor
+from varact.guidance.law_vectoring import LawVectoring
 from varact.guidance.orientation import (
     AlongPath,
     FacePoint,
@@ -68,6 +71,7 @@ __all__ = [
     "LawC",
     "LawCPrime",
     "LawDecision",
+    "LawVectoring",
     "LawSelector",
     "Line",
     "OrientationContext",
