@@ -119,9 +119,12 @@ def test_rank_one_actuation_is_an_event_not_a_crash():
     frame = result.timeseries
     after = frame[frame.t >= 2.0]
     assert set(after.law) == {"none"}
-    # the thrusters ramp down within their rate limit (20 N/s) and then stay off
+    # the safe stop (issue 12): the remaining thruster slows the vehicle and holds its heading
+    # as far as it can, within its rate limit (20 N/s), never an abrupt zero
     assert result.metrics["rate_violations"] == 0
-    assert np.abs(after[["command_0", "command_1", "command_2"]].to_numpy()[-1]).max() == 0.0
+    speed = np.hypot(after.u, after.v).to_numpy()
+    assert speed[-1] < speed[0] and np.abs(after.r).max() < 0.5
+    assert np.abs(np.diff(after.command_2.to_numpy())).max() <= 20.0 * result.dt + 1e-9
 
 
 def test_bad_simulate_arguments():

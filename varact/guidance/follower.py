@@ -15,6 +15,27 @@ the allocator does what the remaining thruster can to stop and not spin, within 
 (the allocation problem carries them). With no working thruster at all the stack is empty. A
 closed loop that sees ``"none"`` knows the path is not being followed (``varact run`` exits with
 status 3).
+
+Unified law (``unified=True``): instead of switching, the tasks of law C and of the turning law
+(C', or vectoring when C' is unavailable) go into one prioritised problem, weighted by a
+continuous lateral authority ``lambda`` in [0, 1]: C's rows by ``lambda^2``, the turning law's
+rows (named ``turn-...``) by ``(1 - lambda)^2``, on top of their own normalisation. Rows whose
+factor is below 1e-6 are left out; the turning law's hard ``lateral`` row only when ``lambda``
+is 0 (C needs lateral force). ``lambda = min(1, max(force_spread / spread_full,
+lateral_ratio / ratio_full))`` with ``spread_full = 0.3`` (force directions about 33 deg apart
+for two equal thrusters: full lateral authority) and ``ratio_full = 1`` (the weakest direction can
+push what the path demands, the selector's ``capability_on``); the ratio term only with bounds.
+Losing lateral thrust then hands the path gradually from the sideslip (C) to the yaw (C' or
+vectoring). For ``lambda >= 0.999`` or ``<= 1e-3`` the blend is one law (the other's factor is
+below 1e-6), and the follower runs exactly that law with its mode (C's, or C' / vectoring);
+``"unified"`` in between; ``"none"`` when nothing can be steered, as in the switched follower.
+``info["lambda"]`` holds the authority.
+
+Default (``unified="auto"``): the unified law for models without a preferential direction (law C'
+unavailable along body x and body y, so the turning law is vectoring: frictionless bodies,
+symmetric ROVs, sway-yaw coupled hulls), the switched selector otherwise. This is the better of
+the two in the ramp comparison of ``tests/guidance/ramp_study.py`` (docs/laws-vectoring.md,
+"Switched or unified").
 """
 
 from __future__ import annotations
@@ -77,6 +98,10 @@ class PathFollower:
         Extra keyword arguments for :class:`LawVectoring` (``k_v``, ``k1``, ``k0``, ...).
     k_stop
         Deceleration gain [1/s] of the safe stop in mode ``"none"`` (default 0.5).
+    unified
+        ``True``: blend the laws continuously instead of switching; ``False``: switch;
+        ``"auto"`` (default): blend only for models without a preferential direction (module
+        docstring).
 
     Attributes
     ----------
@@ -103,6 +128,7 @@ class PathFollower:
         thruster_names: Sequence[str] | None = None,
         vectoring_options: Mapping[str, Any] | None = None,
         k_stop: float = 0.5,
+        unified: bool | str = "auto",
     ):
         if isinstance(path, VirtualTarget):
             self.target = path
@@ -138,6 +164,10 @@ class PathFollower:
         self._vectoring_options = dict(vectoring_options or {})
         self._vectoring: LawVectoring | None = None
         self.k_stop = check_positive("k_stop", k_stop)
+        if unified not in (True, False, "auto"):
+            raise ValidationError("unified", "True, False or 'auto'", unified)
+        self.unified = self._no_preferential_direction() if unified == "auto" else unified
+        self.lateral_authority: float | None = None
         self._hold_heading: float | None = None
 
     @property
@@ -293,6 +323,12 @@ class PathFollower:
         if self.s is None:
             self.reset(state)
         decision = self._decide(t, A, lower, upper)
+        if self.unified and self.law == "auto" and decision.law != "none":
+            lam = self.lateral_authority = self.authority(decision.measures)
+            if 1e-3 < lam < 0.999 and decision.measures.get("turn_spread", 0.0) > 1e-9:
+                self._hold_heading = None
+                return self._unified_tasks(t, state, A, lower, upper, decision)
+            # at the ends the unified law is exactly one of the laws: the switched path below
         if decision.law == "C":
             self._hold_heading = None
             with_orientation = decision.orientation and self.law_c.orientation is not None
@@ -322,6 +358,89 @@ class PathFollower:
             return vectoring.tasks(t, state, self.s, A)
         self._record(t, "none", decision.reason)
         return self.safe_stop(t, state, A, decision.reason)
+
+    #: force spread and capability ratio at which the unified law gives C full weight
+    SPREAD_FULL = 0.3
+    RATIO_FULL = 1.0
+
+    def _no_preferential_direction(self) -> bool:
+        """True when law C' is unavailable along body x and along body y for the model."""
+        if self.dynamics is None or not hasattr(self.dynamics, "bias_jacobian"):
+            return False
+        return all(not isinstance(self._law_c_prime(axis), LawCPrime)
+                   for axis in (0.0, 0.5 * np.pi))
+
+    def authority(self, measures: Mapping[str, float]) -> float:
+        """The continuous lateral authority ``lambda`` in [0, 1] (module docstring)."""
+        value = measures.get("force_spread", 0.0) / self.SPREAD_FULL
+        ratio = measures.get("lateral_ratio")
+        if ratio is not None:
+            value = max(value, ratio / self.RATIO_FULL)
+        return float(min(1.0, max(0.0, value)))
+
+    def _turning_law(self, A: NDArray[np.float64], lower: ArrayLike | None,
+                     upper: ArrayLike | None) -> LawCPrime | LawVectoring:
+        from varact.guidance.selector import forward_axis
+
+        previous = None
+        for law in (self._prime, self._vectoring):
+            if law is not None:
+                previous = law.forward_axis
+        try:
+            alpha = forward_axis(A, lower, upper, previous)
+        except ValueError:  # pragma: no cover - A was validated by the selector
+            alpha = 0.0 if previous is None else previous
+        if previous is not None and abs(wrap_angle(alpha - previous)) < 1e-6:
+            alpha = previous
+        law = self._law_c_prime(alpha)
+        if isinstance(law, LawCPrime):
+            return law
+        return self._law_vectoring(alpha)
+
+    def _unified_tasks(self, t: float, state: ArrayLike, A: ArrayLike, lower: ArrayLike | None,
+                       upper: ArrayLike | None, decision: LawDecision) -> TaskStack:
+        matrix = np.asarray(A, dtype=float)
+        lam = self.authority(decision.measures)
+        self.lateral_authority = lam
+        c_factor, turn_factor = lam * lam, (1.0 - lam) ** 2
+        tasks: list[Task] = []
+        info: dict[str, Any] = {"lambda": lam}
+        base: TaskStack | None = None
+        if c_factor > 1e-6:
+            stack_c = self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
+            base = stack_c
+            info.update(stack_c.info)
+            for task in stack_c.tasks:
+                factor = c_factor if task.priority == 1 else 1.0
+                tasks.append(Task._trusted(task.name, task.S, task.target, task.priority,
+                                           task.weight * factor))
+        if turn_factor > 1e-6 and decision.law in ("C", "C'") and \
+                decision.measures.get("turn_spread", 0.0) > 1e-9:
+            turning = self._turning_law(matrix, lower, upper)
+            try:
+                stack_turn = turning.tasks(t, state, self.s, matrix if lam == 0.0 else None)
+            except LawUnavailableError:  # C' lost its factor at this state: vectoring
+                turning = self._law_vectoring(turning.forward_axis)
+                stack_turn = turning.tasks(t, state, self.s, matrix if lam == 0.0 else None)
+            if base is None:
+                base = stack_turn
+                info.update(stack_turn.info)
+            info["turning_law"] = turning.name
+            for task in stack_turn.tasks:
+                if task.priority == 0:
+                    tasks.append(task)
+                    continue
+                tasks.append(Task._trusted(f"turn-{task.name}", task.S, task.target,
+                                           task.priority, task.weight * turn_factor))
+        if base is None:  # rank 2 forces, no turning authority and lambda ~ 0: C anyway
+            base = self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
+            tasks = list(base.tasks)
+            info.update(base.info)
+        info["lambda"] = lam
+        self._record(t, "unified", f"{decision.reason} (unified law: lateral authority "
+                                   f"{lam:.2f}, the path shared between the sideslip and "
+                                   f"the yaw)")
+        return TaskStack(tuple(tasks), "unified", base.errors, base.finished, info)
 
     def advance(self, state: ArrayLike, dt: float, s_dot: float | None = None) -> bool:
         """Move the target one control step ``dt`` [s] (explicit Euler at ``state``).
