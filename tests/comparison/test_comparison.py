@@ -210,8 +210,12 @@ def test_expected_event_is_raised_and_the_thrusters_ramp_down(library_run, scena
     assert len(events) == 1
     assert events[0].time == pytest.approx(expect["event_at"], abs=result.dt)
     t = result.time
-    assert (result.timeseries["law"][t >= events[0].time - 1e-9] == "none").all()
-    assert np.all(result.commands()[-1] == 0.0)  # ramped down, within the rate limits
+    after = t >= events[0].time - 1e-9
+    assert (result.timeseries["law"][after] == "none").all()
+    # the safe stop (issue 12): the remaining thruster slows the vehicle and holds its heading
+    # as far as it can, within the rate limits, instead of cutting to zero
+    speed = np.hypot(result.timeseries.u, result.timeseries.v).to_numpy()[after]
+    assert speed[-1] <= speed[0] + 1e-9
     assert result.metrics["rate_violations"] == 0 or allocator in UNCONSTRAINED
 
 

@@ -10,7 +10,7 @@ Mode ``"none"`` only when nothing can be steered (no force, or every push tied t
 moment). The follower then returns the *safe stop* tasks (law ``"none"``, never an empty stack
 while some thruster works): ``slow-down`` ``(u_dot, v_dot) = -k_stop (u, v)`` and ``hold-heading``
 ``r_dot = k0 wrap(theta_hold - theta) - k1 r`` (``theta_hold``: the heading when "none" was
-entered), both at priority 1 and weighted by ``1 / scale^2`` (``k_stop U``, ``k0 theta_a``), so
+entered), both at priority 1 and weighted by ``1 / scale^2`` (``k_stop U``, ``k0 pi``), so
 the allocator does what the remaining thruster can to stop and not spin, within its rate limits
 (the allocation problem carries them). With no working thruster at all the stack is empty. A
 closed loop that sees ``"none"`` knows the path is not being followed (``varact run`` exits with
@@ -33,9 +33,10 @@ below 1e-6), and the follower runs exactly that law with its mode (C's, or C' / 
 
 Default (``unified="auto"``): the unified law for models without a preferential direction (law C'
 unavailable along body x and body y, so the turning law is vectoring: frictionless bodies,
-symmetric ROVs, sway-yaw coupled hulls), the switched selector otherwise. This is the better of
-the two in the ramp comparison of ``tests/guidance/ramp_study.py`` (docs/laws-vectoring.md,
-"Switched or unified").
+symmetric ROVs, sway-yaw coupled hulls), the switched selector otherwise (whose law sequences
+the bundled scenarios state). In the ramp comparison of ``tests/guidance/ramp_study.py``
+(docs/laws-vectoring.md, "Switched or unified") the unified law is at least as good for all three
+vehicles; ``unified=True`` selects it everywhere.
 """
 
 from __future__ import annotations
@@ -255,7 +256,7 @@ class PathFollower:
             return TaskStack((), "none", errors, False, info)
         k1, k0 = self.law_c.k1, self.law_c.k0
         speed_scale = self.k_stop * max(abs(float(self.speed(t)[0])), 1e-3)
-        heading_scale = k0 * self.approach.theta_a
+        heading_scale = k0 * np.pi
         r_dot = k0 * wrap_angle(self._hold_heading - theta) - k1 * r
         tasks = (
             Task._trusted("slow-down", np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),

@@ -36,10 +36,13 @@ would be ``0 = 0``.
 Normalised rows. ``speed`` is in m/s^2 and ``course`` in rad/s^2; unit weights would make
 their trade-off under saturation depend on the units (feet instead of metres weighs the speed
 row ten times more). Each row is weighted by ``1 / scale^2`` with a scale of its own units:
-``speed_scale = k_u u_ref`` (the acceleration the speed loop asks for when the speed is off by
-its whole reference) and ``course_scale = k0 theta_a`` (the yaw acceleration the course loop
-asks for when the course is off by the largest approach angle), so a weighted residual is a
-fraction of what the loop normally asks for, the same in any units. ``lateral`` is divided by
+``speed_scale = k_u u_ref`` (the acceleration the speed loop asks for at its largest error, the
+whole reference speed, starting from rest) and ``course_scale = k0 pi`` (the yaw acceleration the
+course loop asks for at its largest error, pi), so a weighted residual is a fraction of what its
+loop asks for at worst, the same in any units. (With ``theta_a`` instead of pi the course would
+weigh 1.6 times more for the default gains, and the saturated twin propeller of the
+``twin-propeller-cprime`` scenario keeps turning on the spot instead of reaching its circle: the
+trade-off must leave the speed C' needs to steer.) ``lateral`` is divided by
 ``|w^T M|`` (a lateral acceleration) and weighted like ``speed``. The user's ``weights``
 multiply these.
 """
@@ -188,7 +191,7 @@ class LawCPrime:
         the normalisation ``1 / scale^2`` (module docstring).
     row_scales
         ``(speed_scale [m/s^2], course_scale [rad/s^2])``; default ``(k_u u_ref(0),
-        k0 theta_a)``.
+        k0 pi)``.
 
     Raises
     ------
@@ -232,8 +235,7 @@ class LawCPrime:
             raise ValidationError("weights", "two positive weights (speed, course)", weights)
         self.weights = tuple(check_positive(f"weights[{i}]", w) for i, w in enumerate(weights))
         if row_scales is None:
-            row_scales = (self.k_u * abs(float(self.speed(0.0)[0])),
-                          self.k0 * self.approach.theta_a)
+            row_scales = (self.k_u * abs(float(self.speed(0.0)[0])), self.k0 * math.pi)
         if len(row_scales) != 2:
             raise ValidationError("row_scales", "two positive scales (speed [m/s^2], course "
                                   "[rad/s^2])", row_scales)

@@ -26,7 +26,7 @@ Tasks (body accelerations, same allocators as C and C'): ``lateral`` (priority 0
 across-the-axis row of C', only when some working thruster can push across it), ``thrust``
 ``[cos a, sin a, 0] nu_dot = e_a . nu_dot_d`` and ``heading`` ``[0, 0, 1] nu_dot = r_dot``
 (priority 1), weighted like C' (``1 / scale^2``, ``thrust_scale = k_v U``,
-``heading_scale = k0 theta_a``).
+``heading_scale = k0 pi``, the loops' demands at their largest errors).
 
 For a vehicle with equal surge and sway inertia and linear damping (no preferential
 direction) the translation ``m p_ddot = -d p_dot + T n(theta + a)`` does not depend on the
@@ -129,7 +129,7 @@ class LawVectoring:
         if len(weights) != 2:
             raise ValidationError("weights", "two positive weights (thrust, heading)", weights)
         self.weights = tuple(check_positive(f"weights[{i}]", w) for i, w in enumerate(weights))
-        self.row_scales = (self.k_v * max(reference, 1e-3), self.k0 * self.approach.theta_a)
+        self.row_scales = (self.k_v * max(reference, 1e-3), self.k0 * math.pi)
         self._row_weights = (self.weights[0] / self.row_scales[0] ** 2,
                              self.weights[1] / self.row_scales[1] ** 2)
         c, s = math.cos(self.alpha), math.sin(self.alpha)
