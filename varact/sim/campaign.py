@@ -13,7 +13,6 @@ The results come back in the order of the specs, whatever executed them.
 
 from __future__ import annotations
 
-import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -25,12 +24,7 @@ from typing import Any, TypeVar
 from varact._validation import check_positive
 from varact.errors import ValidationError
 from varact.sim.result import SimulationResult
-from varact.sim.scenario import Scenario, parse_scenario
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+from varact.sim.scenario import Scenario, parse_scenario_text, read_scenario_text
 
 __all__ = [
     "TIMING_METRICS",
@@ -76,7 +70,7 @@ class RunSpec:
 
     def load(self) -> Scenario:
         """Parse the scenario (raises :class:`~varact.errors.ScenarioError` if invalid)."""
-        return parse_scenario(tomllib.loads(self.text), self.source)
+        return parse_scenario_text(self.text, self.source)
 
 
 @dataclass
@@ -227,8 +221,8 @@ def make_specs(
                                       name)
     specs = []
     for path in _scenario_files(scenarios).values():
-        text = path.read_text(encoding="utf-8")
-        scenario = parse_scenario(tomllib.loads(text), str(path))  # fail early if invalid
+        text = read_scenario_text(path)
+        scenario = parse_scenario_text(text, str(path))  # fail early if invalid
         names = allocators if allocators is not None else scenario.compare
         specs += [RunSpec(scenario.name, text, str(path), allocator, duration)
                   for allocator in names]

@@ -30,6 +30,7 @@ from varact.guidance import LawC, LawCPrime, PathFollower, wrap_angle
 from varact.plant import Vehicle, VehicleEfficiency, check_efficiency
 from varact.plant.integrators import integrate
 from varact.sim import columns as col
+from varact.sim.budget import check_run_budget
 from varact.sim.metrics import ActuatorLimits, MetricOptions, compute_metrics
 from varact.sim.result import SimEvent, SimulationResult
 
@@ -199,6 +200,7 @@ def simulate(
                                   f"a divisor of the control period {dt:g} s", h)
     _check_dead_zones_reachable(vehicle, dt)
     state = vehicle.check_state(initial_state, "initial_state")
+    check_run_budget(duration, control_rate, substeps, vehicle.n_thrusters, initial_position=state)
     follower.reset(state, None if initial_s is None else float(
         as_finite_array("initial_s", initial_s, ())))
     options = metric_options or MetricOptions()

@@ -15,7 +15,7 @@ from pathlib import Path as FilePath
 from typing import Any
 
 from varact import allocation
-from varact.errors import ScenarioError, ValidationError
+from varact.errors import Described, ScenarioError, ValidationError
 from varact.guidance import (
     AlongPath,
     ApproachAngle,
@@ -31,6 +31,7 @@ from varact.guidance import (
     seed_test_curve,
 )
 from varact.plant import Vehicle, VehicleEfficiency
+from varact.sim.budget import SPEED_RANGE, check_initial_position, check_run_budget
 from varact.sim.loop import simulate
 from varact.sim.metrics import MetricOptions
 from varact.sim.result import SimulationResult
@@ -42,7 +43,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Scenario", "load_scenario", "parse_scenario"]
+__all__ = ["Scenario", "load_scenario", "parse_scenario", "parse_scenario_text",
+           "read_scenario_text"]
 
 PATH_TYPES = ("line", "circle", "arc", "composite", "parametric", "spline", "seed-curve")
 LAWS = ("auto", "C", "C'")
@@ -187,7 +189,7 @@ def _guidance(table: Table, path, end: str) -> dict[str, Any]:
     positive = {"low": 0.0, "low_open": True}
     options: dict[str, Any] = {"path": path, "end": end}
     options["law"] = table.string("law", "auto", choices=LAWS)
-    options["speed"] = table.number("speed", 1.0, **positive)
+    options["speed"] = table.number("speed", 1.0, low=SPEED_RANGE[0], high=SPEED_RANGE[1])
     for key, default in (("k_nu", 2.0), ("k_psi", 2.0), ("k_s", 1.0), ("k_delta", 1.0),
                          ("k1", 2.0), ("k0", 1.0), ("k_u", 2.0), ("c_prime_k1", 2.0),
                          ("c_prime_k0", 1.0)):
@@ -233,6 +235,23 @@ def _initial(table: Table) -> tuple[list[float], float | None]:
     return state, s
 
 
+def _check_budget(top: Table, duration: float, control_rate: float,
+                  integration_step: float | None, n_thrusters: int,
+                  initial_state: list[float]) -> None:
+    """The run's size and start within :mod:`varact.sim.budget`, errors at their keys."""
+    substeps = 1.0 if integration_step is None else (1.0 / control_rate) / integration_step
+    try:
+        check_run_budget(duration, control_rate, max(1.0, substeps), n_thrusters)
+    except ValidationError as error:
+        raise ScenarioError(top.file, f"scenario.{error.name}", error.expected, error.found,
+                            error.hint) from None
+    try:
+        check_initial_position(initial_state[0], initial_state[1])
+    except ValidationError as error:
+        key = "initial.state" if top.table("initial", {}).has("state") else "initial.x"
+        raise ScenarioError(top.file, key, error.expected, error.found, error.hint) from None
+
+
 def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
     """Build a :class:`Scenario` from parsed TOML ``data``; errors name ``source``."""
     top = Table(data, source)
@@ -243,11 +262,6 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     control_rate = head.number("control_rate", 100.0, low=0.0, low_open=True)
     integration_step = head.number("integration_step", None, low=0.0, low_open=True)
     method = head.string("integrator", "rk4", choices=("rk4", "rk2", "adaptive"))
-    if integration_step is not None:
-        ratio = (1.0 / control_rate) / integration_step
-        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
-            head.error("integration_step", f"a divisor of the control period "
-                       f"{1.0 / control_rate:g} s", integration_step)
     head.finish()
     vehicle_table = top.table("vehicle")
     with vehicle_table.building():
@@ -263,6 +277,13 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     allocator, options, compare, effort, effort_linear = _allocation(
         top.table("allocation", {}))
     initial_state, initial_s = _initial(top.table("initial", {}))
+    _check_budget(top, duration, control_rate, integration_step, vehicle.n_thrusters,
+                  initial_state)
+    if integration_step is not None:
+        ratio = (1.0 / control_rate) / integration_step
+        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+            head.error("integration_step", f"a divisor of the control period "
+                       f"{1.0 / control_rate:g} s", integration_step)
     metrics_table = top.table("metrics", {})
     metric_options = MetricOptions(
         settle_threshold=metrics_table.number("settle_threshold", 0.05, low=0, low_open=True),
@@ -284,22 +305,63 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     return scenario
 
 
+def parse_scenario_text(text: str, source: str = "<scenario>") -> Scenario:
+    """Parse TOML ``text`` and build its :class:`Scenario`; every failure names ``source``.
+
+    Raises
+    ------
+    ScenarioError
+        On invalid TOML, any invalid key, or anything else that fails while the scenario is
+        read and built (too deep nesting, absurd values, ...): a scenario file is untrusted
+        input, and its failures are clean errors naming the file, never tracebacks.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(source, "<syntax>", "valid TOML", str(error)) from None
+    except RecursionError:
+        raise ScenarioError(source, "<syntax>", "TOML nested at most a few hundred levels deep",
+                            Described("nesting too deep to parse")) from None
+    try:
+        return parse_scenario(data, source)
+    except ScenarioError:
+        raise
+    except ValidationError as error:
+        raise ScenarioError(source, error.name or "<file>", error.expected, error.found,
+                            error.hint) from None
+    except (RecursionError, MemoryError, OverflowError, ArithmeticError, ValueError,
+            TypeError, KeyError, IndexError) as error:
+        raise ScenarioError(source, "<file>", "a scenario varact can build",
+                            Described(f"{type(error).__name__}: {error}")) from None
+
+
+def read_scenario_text(path: str | FilePath) -> str:
+    """The text of a scenario file.
+
+    Raises
+    ------
+    ScenarioError
+        On an unreadable file or one that is not UTF-8 text (naming the file).
+    """
+    source = str(path)
+    try:
+        raw = FilePath(path).read_bytes()
+    except OSError as error:
+        raise ScenarioError(source, "<file>", "a readable TOML file", str(error)) from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ScenarioError(source, "<file>", "a UTF-8 text file",
+                            Described(f"invalid UTF-8 at byte {error.start}")) from None
+
+
 def load_scenario(path: str | FilePath) -> Scenario:
     """Read and check a scenario file.
 
     Raises
     ------
     ScenarioError
-        On an unreadable file, invalid TOML or any invalid key (the message names the file and
-        the key path).
+        On an unreadable file, a file that is not UTF-8 text, invalid TOML or any invalid key
+        (the message names the file and the key path).
     """
-    source = str(path)
-    try:
-        text = FilePath(path).read_text(encoding="utf-8")
-    except OSError as error:
-        raise ScenarioError(source, "<file>", "a readable TOML file", str(error)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise ScenarioError(source, "<syntax>", "valid TOML", str(error)) from None
-    return parse_scenario(data, source)
+    return parse_scenario_text(read_scenario_text(path), str(path))
