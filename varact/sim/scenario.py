@@ -49,6 +49,18 @@ __all__ = ["Scenario", "load_scenario", "parse_scenario", "parse_scenario_text",
 PATH_TYPES = ("line", "circle", "arc", "composite", "parametric", "spline", "seed-curve")
 LAWS = ("auto", "C", "C'")
 ORIENTATIONS = ("none", "fixed", "face-point", "along-path")
+#: ``[expect]`` keys holding true / false
+EXPECT_FLAGS = ("converges", "may_diverge", "saturates", "pinv_zeta_follows",
+                "pinv_zeta_violates")
+#: ``[expect]`` keys holding a size > 0 (a distance [m], an angle [rad], a duration [s])
+EXPECT_SIZES = ("threshold", "tail", "settle_by", "orientation_error")
+#: ``[expect]`` keys holding a time of the run, in [0, duration] [s]
+EXPECT_TIMES = ("event_at", "orientation_dropped_at", "orientation_resumed_at")
+#: law names of ``[expect] laws`` (the closed loop's ``law`` column)
+EXPECT_LAWS = ("C+orientation", "C", "C'", "none")
+#: event kinds of the closed loop (``[expect] expect_event``)
+EVENT_KINDS = ("fault", "law-initial", "law-switch", "cannot-follow", "fallback", "path-end",
+               "diverged")
 
 
 @dataclass
@@ -216,6 +228,9 @@ def _allocation(table: Table) -> tuple[str, dict[str, Any], list[str], str, floa
                                 f"an option of allocator {name!r}", str(error))
     options_table.finish()
     compare = table.strings("compare", [name])
+    if not compare:
+        table.error("compare", "at least one allocator name", Described("an empty array"),
+                    "Leave the key out to compare the scenario's allocator alone.")
     for item in compare:
         if item not in known:
             table.error("compare", "allocator names among " + ", ".join(known), item)
@@ -223,6 +238,38 @@ def _allocation(table: Table) -> tuple[str, dict[str, Any], list[str], str, floa
     effort_linear = table.number("effort_linear", 0.0, low=0.0)
     table.finish()
     return name, options, compare, effort, effort_linear
+
+
+def _expect(table: Table, duration: float) -> dict[str, Any]:
+    """The ``[expect]`` section: known keys with checked types and ranges."""
+    expect: dict[str, Any] = {}
+    for key in EXPECT_FLAGS:
+        if table.has(key):
+            expect[key] = table.boolean(key)
+    for key in EXPECT_SIZES:
+        if table.has(key):
+            expect[key] = table.number(key, low=0.0, low_open=True)
+    for key in EXPECT_TIMES:
+        if table.has(key):
+            expect[key] = table.number(key, low=0.0, high=duration)
+    if table.has("laws"):
+        expect["laws"] = table.strings("laws")
+        for law in expect["laws"]:
+            if law not in EXPECT_LAWS:
+                table.error("laws", "law names among " + ", ".join(EXPECT_LAWS), law)
+    if table.has("hold_limits"):
+        expect["hold_limits"] = table.strings("hold_limits")
+        known = allocation.available()
+        for name in expect["hold_limits"]:
+            if name not in known:
+                table.error("hold_limits", "allocator names among " + ", ".join(known), name)
+    if table.has("expect_event"):
+        expect["expect_event"] = table.string("expect_event", choices=EVENT_KINDS)
+    if expect.get("converges") and "threshold" not in expect:
+        table.error("threshold", "a threshold [m] when converges = true",
+                    Described("nothing"))
+    table.finish()
+    return expect
 
 
 def _initial(table: Table) -> tuple[list[float], float | None]:
@@ -291,7 +338,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
         fault_window=metrics_table.number("fault_window", 2.0, low=0, low_open=True),
     )
     metrics_table.finish()
-    expect = dict(top.table("expect", {}).data)
+    expect = _expect(top.table("expect", {}), duration)
     top.finish()
     scenario = Scenario(name, description, vehicle, guidance_options, allocator, options,
                         compare, estimate, initial_state, initial_s, duration, control_rate,
