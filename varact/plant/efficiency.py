@@ -7,6 +7,7 @@ at which something changes (used by the closed loop to mark faults and align con
 
 from __future__ import annotations
 
+import bisect
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -16,17 +17,20 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_in_interval, check_positive
-from varact.errors import ValidationError
+from varact.errors import Described, ValidationError
 
 __all__ = [
     "CallableEfficiency",
     "ConstantEfficiency",
     "EfficiencyEvent",
     "EfficiencySchedule",
+    "SPEED_MEASURES",
     "RampEfficiency",
+    "SequenceEfficiency",
     "SpeedDependentEfficiency",
     "StepEfficiency",
     "VehicleEfficiency",
+    "start_time",
 ]
 
 
@@ -153,41 +157,132 @@ class RampEfficiency(EfficiencySchedule):
         ]
 
 
+#: what a :class:`SpeedDependentEfficiency` reads: the surge speed |u|, or the speed over
+#: ground sqrt(u^2 + v^2) (the plant has no current, so it is also the speed through water)
+SPEED_MEASURES = ("surge", "ground")
+
+
 @dataclass(frozen=True)
 class SpeedDependentEfficiency(EfficiencySchedule):
-    """Efficiency falling with forward speed: ``d = clip(1 - |u| / critical_speed, minimum, 1)``.
+    """Efficiency falling with speed: ``d = clip(1 - speed / critical_speed, minimum, 1)``.
 
     The usual model of a tunnel (cross-flow) thruster that loses effect at speed.
 
     Parameters
     ----------
     critical_speed
-        Surge speed U_c [m/s] at which the thruster would be useless, ``> 0``.
+        Speed U_c [m/s] at which the thruster would be useless, ``> 0``.
     minimum
         Floor of the efficiency, in [0, 1].
+    measure
+        The speed it reads: ``"surge"`` (default), the surge speed ``|u|``, or ``"ground"``,
+        the speed over ground ``sqrt(u^2 + v^2)`` (they differ when the vehicle crabs).
     """
 
     critical_speed: float
     minimum: float = 0.0
+    measure: str = "surge"
 
     def __post_init__(self) -> None:
         object.__setattr__(
             self, "critical_speed", check_positive("critical_speed", self.critical_speed)
         )
         object.__setattr__(self, "minimum", _unit_interval("minimum", self.minimum))
+        if self.measure not in SPEED_MEASURES:
+            raise ValidationError("measure", "one of " + ", ".join(map(repr, SPEED_MEASURES)),
+                                  self.measure)
+
+    def speed(self, state: NDArray[np.float64]) -> float:
+        """The speed this schedule reads from ``state`` [m/s]."""
+        if self.measure == "surge":
+            return abs(float(state[3]))
+        return math.hypot(float(state[3]), float(state[4]))
 
     def __call__(self, t: float, state: NDArray[np.float64] | None = None) -> float:
-        """Return the efficiency at the surge speed ``state[3]``."""
+        """Return the efficiency at the speed of ``state`` (surge ``state[3]``, or over ground)."""
         if state is None:
             raise ValidationError("state", "the vehicle state [x, y, theta_m, u, v, r]", None,
                                   "A speed-dependent efficiency needs the state.")
-        value = 1.0 - abs(float(state[3])) / self.critical_speed
+        value = 1.0 - self.speed(state) / self.critical_speed
         return min(1.0, max(self.minimum, value))
 
     @property
     def depends_on_state(self) -> bool:
-        """True: it reads the surge speed."""
+        """True: it reads the speed."""
         return True
+
+
+def start_time(schedule: EfficiencySchedule) -> float:
+    """When a schedule starts to differ from its initial value [s].
+
+    A step's time, a ramp's start; ``-inf`` for schedules without a start (constant,
+    speed-dependent, custom).
+    """
+    if isinstance(schedule, StepEfficiency):
+        return schedule.time
+    if isinstance(schedule, RampEfficiency):
+        return schedule.t0
+    return -math.inf
+
+
+class SequenceEfficiency(EfficiencySchedule):
+    """Several schedules of one thruster in turn, e.g. lost at 10 s, then back at 25 s.
+
+    At time ``t`` the schedule in effect is the last one whose start (:func:`start_time`) is
+    ``<= t``; before the first start, the first schedule (its ``before`` / ``v0`` value).
+
+    Parameters
+    ----------
+    schedules
+        Two or more schedules with strictly increasing starts; only the first may have no
+        start (a constant or speed-dependent schedule in effect from the beginning).
+    """
+
+    def __init__(self, schedules: Sequence[EfficiencySchedule]):
+        schedules = list(schedules)
+        if len(schedules) < 1:
+            raise ValidationError("schedules", "at least one schedule", "none")
+        starts = []
+        for i, schedule in enumerate(schedules):
+            if not isinstance(schedule, EfficiencySchedule):
+                raise ValidationError(f"schedules[{i}]", "an EfficiencySchedule", schedule)
+            start = start_time(schedule)
+            if i > 0 and not start > starts[-1]:
+                previous = f"{starts[-1]:g} s" if math.isfinite(starts[-1]) else "the start"
+                raise ValidationError(
+                    f"schedules[{i}]", f"a step or ramp starting after the previous schedule "
+                    f"({previous})", Described(f"a start at {start:g} s"),
+                    "List a thruster's schedules in time order; only the first may be a "
+                    "constant or speed-dependent one.")
+            starts.append(start)
+        self.schedules = tuple(schedules)
+        self.starts = tuple(starts)
+
+    def active(self, t: float) -> EfficiencySchedule:
+        """The schedule in effect at ``t``."""
+        index = max(0, bisect.bisect_right(self.starts, t) - 1)
+        return self.schedules[index]
+
+    def __call__(self, t: float, state: NDArray[np.float64] | None = None) -> float:
+        """Return the value of the schedule in effect at ``t``."""
+        return self.active(t)(t, state)
+
+    def events(self) -> list[EfficiencyEvent]:
+        """Each schedule's events while it is in effect."""
+        found = []
+        ends = (*self.starts[1:], math.inf)
+        for k, (schedule, end) in enumerate(zip(self.schedules, ends, strict=True)):
+            begin = -math.inf if k == 0 else self.starts[k]
+            found += [event for event in schedule.events() if begin <= event.time < end]
+        return found
+
+    @property
+    def depends_on_state(self) -> bool:
+        """Whether any of the schedules reads the state."""
+        return any(s.depends_on_state for s in self.schedules)
+
+    def __repr__(self) -> str:
+        return f"SequenceEfficiency({list(self.schedules)!r})"
 
 
 class CallableEfficiency(EfficiencySchedule):

@@ -12,12 +12,14 @@ from varact.plant import (
     LapierreAUV,
     RampEfficiency,
     RigidBody,
+    SequenceEfficiency,
     SpeedDependentEfficiency,
     StepEfficiency,
     Thruster,
     Vehicle,
     VehicleEfficiency,
 )
+from varact.plant.efficiency import start_time
 from varact.sim.schema import Table
 
 __all__ = ["build_efficiency", "build_vehicle"]
@@ -60,6 +62,11 @@ def _thruster(table: Table) -> Thruster:
 
 
 def _dynamics(table: Table):
+    with table.building():  # errors of the model's checks name vehicle.dynamics.KEY
+        return _build_dynamics(table)
+
+
+def _build_dynamics(table: Table):
     model = table.string("model", choices=DYNAMICS_MODELS)
     if model == "rigid_body":
         dynamics = RigidBody(table.number("mass", low=0.0, low_open=True),
@@ -113,9 +120,13 @@ def build_vehicle(table: Table) -> Vehicle:
     return vehicle
 
 
+#: ``[[efficiency]] type`` values; "speed" is the former name of "surge-speed"
+EFFICIENCY_TYPES = ("constant", "step", "ramp", "surge-speed", "ground-speed", "speed")
+
+
 def _schedule(table: Table, n: int) -> tuple[int, EfficiencySchedule]:
     index = table.integer("thruster", low=0, high=n - 1)
-    kind = table.string("type", choices=("constant", "step", "ramp", "speed"))
+    kind = table.string("type", choices=EFFICIENCY_TYPES)
     schedule: EfficiencySchedule
     if kind == "constant":
         schedule = ConstantEfficiency(table.number("value", low=0.0, high=1.0))
@@ -132,7 +143,8 @@ def _schedule(table: Table, n: int) -> tuple[int, EfficiencySchedule]:
     else:
         schedule = SpeedDependentEfficiency(
             table.number("critical_speed", low=0.0, low_open=True),
-            table.number("minimum", 0.0, low=0.0, high=1.0))
+            table.number("minimum", 0.0, low=0.0, high=1.0),
+            measure="ground" if kind == "ground-speed" else "surge")
     table.finish()
     return index, schedule
 
@@ -140,17 +152,29 @@ def _schedule(table: Table, n: int) -> tuple[int, EfficiencySchedule]:
 def build_efficiency(tables: list[Table], vehicle: Vehicle) -> VehicleEfficiency:
     """Combine the vehicle's own schedule with the scenario's ``[[efficiency]]`` entries.
 
-    A thruster named in an entry follows that entry's schedule; the others keep the vehicle's
-    (e.g. the supply vessel's speed-dependent tunnel thrusters).
+    A thruster named in entries follows them; the others keep the vehicle's (e.g. the supply
+    vessel's speed-dependent tunnel thrusters). Several entries of one thruster form a
+    :class:`~varact.plant.SequenceEfficiency` (in file order, starts increasing): e.g. a step
+    to 0 at 10 s, then a step back to 1 at 25 s.
     """
     mapping = dict(enumerate(vehicle.efficiency.schedules))
-    seen: dict[int, str] = {}
+    grouped: dict[int, list[tuple[Table, EfficiencySchedule]]] = {}
     for table in tables:
         index, schedule = _schedule(table, vehicle.n_thrusters)
-        if index in seen:
-            table.error("thruster", "each thruster in at most one [[efficiency]] entry "
-                        "(combine a loss and a recovery with a custom schedule in Python)",
-                        index)
-        seen[index] = table.prefix
-        mapping[index] = schedule
+        grouped.setdefault(index, []).append((table, schedule))
+    for index, entries in grouped.items():
+        if len(entries) == 1:
+            mapping[index] = entries[0][1]
+            continue
+        for (_, before), (table, schedule) in zip(entries, entries[1:], strict=False):
+            start, previous = start_time(schedule), start_time(before)
+            if not start > previous:
+                key = "time" if table.has("time") else "t0" if table.has("t0") else "type"
+                when = f"{previous:g} s" if previous > -float("inf") else "the start"
+                table.error(key, f"a step or ramp of thruster {index} starting after its "
+                            f"previous [[efficiency]] entry ({when})",
+                            start if start > -float("inf") else table.data.get("type"),
+                            "List a thruster's entries in time order; only the first may be "
+                            "constant or speed-dependent.")
+        mapping[index] = SequenceEfficiency([schedule for _, schedule in entries])
     return VehicleEfficiency(vehicle.n_thrusters, mapping)

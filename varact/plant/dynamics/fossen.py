@@ -11,6 +11,7 @@ from varact._validation import (
     check_positive,
     check_positive_definite,
 )
+from varact.errors import ValidationError
 from varact.plant.dynamics.base import Dynamics, velocity_of
 
 __all__ = ["Fossen3DOF", "coriolis_bias", "coriolis_bias_jacobian"]
@@ -41,6 +42,21 @@ def coriolis_bias_jacobian(M: NDArray[np.float64], nu: NDArray[np.float64]) -> N
     jacobian[2, 0] += p_y
     jacobian[2, 1] -= p_x
     return jacobian
+
+
+def _check_damping_diagonal(name: str, matrix: NDArray[np.float64]) -> None:
+    """Refuse a negative diagonal entry: it would make anti-damping (energy injection)."""
+    diagonal = np.diag(matrix)
+    if (diagonal < 0).any():
+        i = int(np.flatnonzero(diagonal < 0)[0])
+        symbol = ("X_u", "Y_v", "N_r")[i] if name == "linear_damping" else \
+            ("X_|u|u", "Y_|v|v", "N_|r|r")[i]
+        raise ValidationError(
+            f"{name}[{i}][{i}]", "a damping coefficient >= 0 (D is positive for drag)",
+            float(diagonal[i]),
+            f"Hydrodynamic derivatives are tabulated negative ({symbol} = -4.03, say); the "
+            f"damping matrix holds minus the derivative: {name}[{i}][{i}] = -{symbol} = "
+            f"{-float(diagonal[i]):g}.")
 
 
 class Fossen3DOF(Dynamics):
@@ -89,6 +105,9 @@ class Fossen3DOF(Dynamics):
             "linear_damping", linear_damping, (3, 3))
         self.quadratic_damping = zeros if quadratic_damping is None else as_finite_array(
             "quadratic_damping", quadratic_damping, (3, 3))
+        for name, matrix in (("linear_damping", self.linear_damping),
+                             ("quadratic_damping", self.quadratic_damping)):
+            _check_damping_diagonal(name, matrix)
         self.coriolis = bool(coriolis)
         m = self.mass
         self.rigid_body_mass = np.array(

@@ -74,6 +74,14 @@ class LapierreAUV(Dynamics):
         self.N_vv = as_finite_float("N_vv", N_vv)
         self.N_r = as_finite_float("N_r", N_r)
         self.Y_r = as_finite_float("Y_r", Y_r)
+        for name in ("X_uu", "Y_v", "Y_vv", "N_r"):
+            value = getattr(self, name)
+            if value > 0:
+                raise ValidationError(
+                    name, "a derivative <= 0 (the tabulated sign: it damps motion)", value,
+                    f"This model uses the tabulated sign convention, where damping "
+                    f"derivatives are negative ({name} = {-value:g}, say); a positive "
+                    f"{name} pushes the vehicle along its motion (anti-damping).")
         self.cross_terms = bool(cross_terms)
         self.m_u = self.mass - self.X_udot
         self.m_v = self.mass - self.Y_vdot
