@@ -57,7 +57,6 @@ BAD_EXPECT = [
     ("unknown-law", 'laws = ["C", "D"]', "expect.laws"),
     ("unknown-allocator", 'hold_limits = ["qp", "magic"]', "expect.hold_limits"),
     ("unknown-event", 'expect_event = "explosion"', "expect.expect_event"),
-    ("converges-without-threshold", "converges = true", "expect.threshold"),
     ("nested-table", "[expect.more]\nx = 1", "expect.more"),
 ]
 

@@ -265,9 +265,6 @@ def _expect(table: Table, duration: float) -> dict[str, Any]:
                 table.error("hold_limits", "allocator names among " + ", ".join(known), name)
     if table.has("expect_event"):
         expect["expect_event"] = table.string("expect_event", choices=EVENT_KINDS)
-    if expect.get("converges") and "threshold" not in expect:
-        table.error("threshold", "a threshold [m] when converges = true",
-                    Described("nothing"))
     table.finish()
     return expect
 
