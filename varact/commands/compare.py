@@ -58,6 +58,10 @@ def _run_all(args: argparse.Namespace) -> int:
     out = args.out or Path("varact-runs") / "library"
     written = write_summary(campaign, out, figures=not args.no_figures)
     print(summary_markdown(summary_frame(campaign)))
+    for run in campaign.retried:
+        state = "completed" if run.ok else "failed"
+        print(f"varact: run {run.scenario} / {run.allocator} was started {run.attempts} times "
+              f"(a worker process died) and {state}")
     for run in campaign.failures:
         print(f"varact: run {run.scenario} / {run.allocator} failed: {run.error}")
     print(f"wrote {len(written)} files to {out}")

@@ -16,13 +16,14 @@ from __future__ import annotations
 import time
 import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, NamedTuple, TypeVar
 
 from varact._validation import check_positive
-from varact.errors import ValidationError
+from varact.errors import ValidationError, VaractError
 from varact.sim.result import SimulationResult
 from varact.sim.scenario import Scenario, parse_scenario_text, read_scenario_text
 
@@ -30,9 +31,11 @@ __all__ = [
     "TIMING_METRICS",
     "Campaign",
     "CampaignRun",
+    "LostWork",
     "RunSpec",
     "execute",
     "make_specs",
+    "parallel_map",
     "run_library",
     "run_specs",
 ]
@@ -87,6 +90,9 @@ class CampaignRun:
         The exception (type and message, with the traceback's last lines) when it raised.
     wall_time
         Wall-clock time of the run [s].
+    attempts
+        How many times it was started: more than 1 when a worker process died under it (or
+        under another run of the same pool) and it was run again.
     """
 
     scenario: str
@@ -94,6 +100,7 @@ class CampaignRun:
     result: SimulationResult | None
     error: str | None = None
     wall_time: float = 0.0
+    attempts: int = 1
 
     @property
     def ok(self) -> bool:
@@ -128,8 +135,13 @@ class Campaign:
 
     @property
     def failures(self) -> list[CampaignRun]:
-        """The runs that raised."""
+        """The runs that raised (or were lost to dead worker processes on every attempt)."""
         return [run for run in self.runs if not run.ok]
+
+    @property
+    def retried(self) -> list[CampaignRun]:
+        """The runs started more than once (a worker process died before they finished)."""
+        return [run for run in self.runs if run.attempts > 1]
 
     def get(self, scenario: str, allocator: str) -> CampaignRun:
         """The run of ``scenario`` with ``allocator``.
@@ -251,15 +263,102 @@ def _check_workers(workers: int) -> int:
     return workers
 
 
+class LostWork(NamedTuple):
+    """An item whose worker process died, on every attempt (see :func:`parallel_map`)."""
+
+    error: str
+    attempts: int
+
+
+def _pool_round(function: Callable[[_T], _R], items: list[_T], workers: int
+                ) -> list[_R | BaseException]:
+    """One pass in a fresh pool: each item's result, or the exception of its future.
+
+    A worker that dies (killed, out of memory, a crash in a C extension) breaks the whole
+    pool: the items it had not finished raise :class:`BrokenProcessPool`, while the results
+    that were already done are kept.
+    """
+    outcomes: list[_R | BaseException] = []
+    with ProcessPoolExecutor(max_workers=min(workers, len(items))) as pool:
+        futures = [pool.submit(function, item) for item in items]
+        for future in futures:
+            try:
+                outcomes.append(future.result())
+            except BrokenProcessPool as error:
+                outcomes.append(error)
+    return outcomes
+
+
+def _isolated(function: Callable[[_T], _R], item: _T) -> _R | BaseException:
+    """Run one item in a process of its own: its death cannot take another item down."""
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        try:
+            return pool.submit(function, item).result()
+        except BrokenProcessPool as error:
+            return error
+
+
+def _local_map(function: Callable[[_T], _R], items: list[_T], workers: int, retries: int
+               ) -> tuple[list[_R | LostWork], list[int]]:
+    """Run ``items`` in local processes; retry the ones lost to a dead worker.
+
+    The first pass shares a pool of ``workers`` processes. A dead worker breaks that pool, so
+    the items it had not finished are lost whichever process they were on; each retry runs
+    every lost item in a process of its own (``workers`` at a time), so an item that kills
+    its worker every time is lost alone. Returns each item's result (or :class:`LostWork`)
+    and how many times it was started.
+    """
+    results: list[Any] = [None] * len(items)
+    attempts = [0] * len(items)
+    pending = list(range(len(items)))
+    attempt = 0
+    while pending:
+        attempt += 1
+        if attempt == 1:
+            outcomes = _pool_round(function, [items[i] for i in pending], workers)
+        else:
+            with ThreadPoolExecutor(max_workers=min(workers, len(pending))) as threads:
+                outcomes = list(threads.map(lambda i: _isolated(function, items[i]), pending))
+        lost = []
+        for index, outcome in zip(pending, outcomes, strict=True):
+            attempts[index] = attempt
+            if isinstance(outcome, BrokenProcessPool):
+                lost.append(index)
+                results[index] = LostWork(
+                    f"WorkerLost: its worker process died on each of {attempt} attempts "
+                    f"({outcome})", attempt)
+            elif isinstance(outcome, BaseException):
+                raise outcome
+            else:
+                results[index] = outcome
+        pending = lost if attempt <= retries else []
+    return results, attempts
+
+
+def _check_retries(retries: int) -> int:
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise ValidationError("retries", "an integer >= 0 (extra attempts of lost items)",
+                              retries)
+    return retries
+
+
 def parallel_map(function: Callable[[_T], _R], items: Sequence[_T], *, workers: int = 1,
-                 scheduler: Any = None) -> list[_R]:
+                 scheduler: Any = None, retries: int = 1,
+                 on_lost: Callable[[_T, LostWork], _R] | None = None) -> list[_R]:
     """Apply a picklable top-level ``function`` to ``items``, keeping their order.
 
     Serially when ``workers == 1`` and no ``scheduler``; in ``workers`` local processes;
     or on the Dask cluster at ``scheduler`` (an address such as ``"tcp://host:8786"``, or a
     connected ``dask.distributed.Client``).
+
+    In local processes, a worker that dies takes down the pool; the results already finished
+    are kept, and the unfinished items run again in a fresh pool, up to ``retries`` more
+    times (default once). An item still lost after that becomes ``on_lost(item, lost)``
+    (a :class:`LostWork` with the error and the attempts); without ``on_lost`` a
+    :class:`~varact.errors.VaractError` lists the lost items.
     """
     workers = _check_workers(workers)
+    retries = _check_retries(retries)
     items = list(items)
     if scheduler is not None:
         if workers != 1:
@@ -268,8 +367,13 @@ def parallel_map(function: Callable[[_T], _R], items: Sequence[_T], *, workers: 
         return _dask_map(function, items, scheduler)
     if workers == 1 or len(items) <= 1:
         return [function(item) for item in items]
-    with ProcessPoolExecutor(max_workers=min(workers, len(items))) as pool:
-        return list(pool.map(function, items))
+    results, _ = _local_map(function, items, workers, retries)
+    lost = [i for i, result in enumerate(results) if isinstance(result, LostWork)]
+    if lost and on_lost is None:
+        raise VaractError(f"{len(lost)} of {len(items)} items were lost to dead worker "
+                          f"processes (indices {lost}): {results[lost[0]].error}")
+    return [on_lost(item, result) if isinstance(result, LostWork) else result  # type: ignore
+            for item, result in zip(items, results, strict=True)]
 
 
 def _dask_map(function: Callable[[_T], _R], items: list[_T], scheduler: Any) -> list[_R]:
@@ -290,10 +394,31 @@ def _dask_map(function: Callable[[_T], _R], items: list[_T], scheduler: Any) -> 
         return list(client.gather(futures))
 
 
+def _lost_run(spec: RunSpec, lost: LostWork) -> CampaignRun:
+    return CampaignRun(spec.scenario, spec.allocator, None, lost.error, 0.0, lost.attempts)
+
+
 def run_specs(specs: Iterable[RunSpec], *, workers: int = 1,
-              scheduler: Any = None) -> list[CampaignRun]:
-    """Execute specs (see :func:`parallel_map` for ``workers`` and ``scheduler``)."""
-    return parallel_map(execute, list(specs), workers=workers, scheduler=scheduler)
+              scheduler: Any = None, retries: int = 1) -> list[CampaignRun]:
+    """Execute specs (see :func:`parallel_map` for ``workers``, ``scheduler``, ``retries``).
+
+    A run whose local worker process died is run again (``retries`` times, default once);
+    the finished runs are kept, and a run lost on every attempt is a failed
+    :class:`CampaignRun` whose error says so (``attempts`` counts the tries).
+    """
+    specs = list(specs)
+    workers = _check_workers(workers)
+    retries = _check_retries(retries)
+    if scheduler is None and workers != 1 and len(specs) > 1:
+        results, attempts = _local_map(execute, specs, workers, retries)
+        runs = []
+        for spec, result, count in zip(specs, results, attempts, strict=True):
+            run = _lost_run(spec, result) if isinstance(result, LostWork) else result
+            run.attempts = count
+            runs.append(run)
+        return runs
+    return parallel_map(execute, specs, workers=workers, scheduler=scheduler,
+                        retries=retries, on_lost=_lost_run)
 
 
 def run_library(
@@ -303,6 +428,7 @@ def run_library(
     duration: float | None = None,
     workers: int = 1,
     scheduler: Any = None,
+    retries: int = 1,
 ) -> Campaign:
     """Run scenarios (default: the whole library) with allocators and collect the results.
 
@@ -315,15 +441,18 @@ def run_library(
     scheduler
         Dask scheduler address (or a ``dask.distributed.Client``): run on that cluster
         instead (its workers need varact installed). Requires ``varact[dask]``.
+    retries
+        Extra attempts of runs lost to a dead local worker process (default 1).
 
     Returns
     -------
     Campaign
-        Every run, in scenario-then-allocator order; failed runs carry their error.
+        Every run, in scenario-then-allocator order; failed runs carry their error (a run
+        lost to dead workers on every attempt says so), retried runs their ``attempts``.
     """
     _check_workers(workers)
     specs = make_specs(scenarios, allocators, duration)
-    runs = run_specs(specs, workers=workers, scheduler=scheduler)
+    runs = run_specs(specs, workers=workers, scheduler=scheduler, retries=retries)
     descriptions = {}
     for spec in specs:
         if spec.scenario not in descriptions:

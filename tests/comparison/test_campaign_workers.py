@@ -1,0 +1,105 @@
+"""Campaigns in local processes survive a dead worker: finished results are kept, the lost
+runs run again once, and what could not be finished is reported, never a traceback."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from varact.sim.campaign import TIMING_METRICS, parallel_map, run_library
+
+SPECS = (["crab3-step-loss", "twin-propeller-cprime", "crab3-face-point", "crab3-ramp-loss"],
+         ["qp", "pinv-zeta"])
+
+
+def _double_or_die(item):
+    if item == "die":
+        os.kill(os.getpid(), signal.SIGKILL)
+    time.sleep(0.2)
+    return 2 * item
+
+
+def test_an_item_that_kills_its_worker_is_reported_and_the_others_kept():
+    items = [1, 2, "die", 3, 4, 5]
+    results = parallel_map(_double_or_die, items, workers=2,
+                           on_lost=lambda item, lost: ("lost", item, lost.attempts))
+    assert results == [2, 4, ("lost", "die", 2), 6, 8, 10]
+
+
+def _kill_one_worker_after(delay: float, killed: list[int]) -> None:
+    deadline = time.monotonic() + 120.0
+    while time.monotonic() < deadline and not multiprocessing.active_children():
+        time.sleep(0.05)
+    time.sleep(delay)
+    children = multiprocessing.active_children()
+    if children:
+        killed.append(children[0].pid)
+        os.kill(children[0].pid, signal.SIGKILL)
+
+
+def _numbers(campaign):
+    return {(run.scenario, run.allocator): {k: v for k, v in run.result.metrics.items()
+                                            if k not in TIMING_METRICS}
+            for run in campaign.runs}
+
+
+@pytest.mark.slow
+def test_killing_a_worker_keeps_finished_runs_and_retries_the_lost_ones():
+    serial = run_library(*SPECS, duration=6.0)
+    longest = max(run.wall_time for run in serial.runs)
+    # two busy workers run at about half speed on a loaded machine: after three of the
+    # longest serial runs, each has finished one or two runs of its four
+    killed: list[int] = []
+    killer = threading.Thread(target=_kill_one_worker_after, args=(3.0 * longest, killed))
+    killer.start()
+    try:
+        parallel = run_library(*SPECS, duration=6.0, workers=2)
+    finally:
+        killer.join()
+    assert killed, "no worker process was found to kill"
+    assert not parallel.failures
+    # the lost runs were run again, the finished ones kept
+    assert 1 <= len(parallel.retried) < len(parallel.runs)
+    assert all(run.attempts == 2 for run in parallel.retried)
+    # and every number is the serial one (a rerun reproduces the run exactly)
+    assert _numbers(parallel) == _numbers(serial)
+
+
+@pytest.mark.slow
+def test_compare_all_with_a_killed_worker_reports_instead_of_a_traceback(tmp_path):
+    psutil = pytest.importorskip("psutil")
+    out = tmp_path / "library"
+    command = [sys.executable, "-m", "varact.cli", "compare", "--all", "--workers", "2",
+               "--allocators", "qp", "--duration", "3", "--no-figures", "--out", str(out)]
+    process = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    parent = psutil.Process(process.pid)
+    deadline = time.monotonic() + 120.0
+    workers = []
+    while time.monotonic() < deadline and process.poll() is None:
+        workers = []
+        for child in parent.children():
+            try:
+                if "varact.cli" in " ".join(child.cmdline()):  # forked pool workers
+                    workers.append(child)
+            except psutil.Error:  # a short-lived helper process that already ended
+                pass
+        if len(workers) >= 2:
+            break
+        time.sleep(0.05)
+    assert len(workers) >= 2, "the campaign started no worker processes"
+    time.sleep(3.0)
+    workers[0].send_signal(signal.SIGKILL)
+    stdout, stderr = process.communicate(timeout=600)
+    assert "Traceback" not in stderr, stderr[-3000:]
+    assert process.returncode in (0, 1), stderr[-3000:]
+    assert "was started 2 times" in stdout
+    summary = (out / "summary.csv").read_text().splitlines()
+    assert len(summary) == 1 + 11  # header + one row per library scenario
