@@ -12,6 +12,7 @@ import argparse
 from pathlib import Path
 
 from varact.commands._common import fail, guarded, resolve_scenario, write_comparison
+from varact.commands._output import output_folder
 from varact.sim import metrics_table
 
 
@@ -28,8 +29,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help="run every scenario of the library (varact.sim.library)")
     parser.add_argument("--allocators", help="comma-separated names (default: each scenario's "
                         "[allocation] compare list)")
-    parser.add_argument("--out", type=Path, help="output folder (default ./varact-runs/NAME, "
-                        "or ./varact-runs/library with --all)")
+    parser.add_argument("--out", type=Path, help="output folder, new or empty (default "
+                        "./varact-runs/NAME, or ./varact-runs/library with --all, replaced on "
+                        "each run); checked before the runs")
+    parser.add_argument("--force", action="store_true",
+                        help="replace a non-empty --out folder (atomically, once every file "
+                        "is written)")
     parser.add_argument("--duration", type=float, help="override the duration [s]")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
     parser.add_argument("--workers", type=int, default=1,
@@ -50,13 +55,15 @@ def _run_all(args: argparse.Namespace) -> int:
 
     if args.scenario:
         return fail("give either a scenario or --all, not both")
+    folder = output_folder(args.out, Path("varact-runs") / "library", args.force)
     try:
-        campaign = run_library(None, _names(args), duration=args.duration,
-                               workers=args.workers, scheduler=args.scheduler)
+        with folder as staging:  # an exception discards the folder
+            campaign = run_library(None, _names(args), duration=args.duration,
+                                   workers=args.workers, scheduler=args.scheduler)
+            written = write_summary(campaign, staging, figures=not args.no_figures)
     except ImportError as error:
         return fail(str(error))
-    out = args.out or Path("varact-runs") / "library"
-    written = write_summary(campaign, out, figures=not args.no_figures)
+    out = folder.target
     print(summary_markdown(summary_frame(campaign)))
     for run in campaign.retried:
         state = "completed" if run.ok else "failed"
@@ -84,11 +91,13 @@ def run(args: argparse.Namespace) -> int:
     for name in names:
         if name not in allocation.available():
             allocation.get(name)  # raises with the list of known names
-    results = [scenario.run(name, duration=args.duration) for name in names]
-    runs = {result.allocator: result.metrics for result in results}
-    print(f"{scenario.name}: {scenario.description}".rstrip(": "))
-    print(metrics_table(runs))
-    out = args.out or Path("varact-runs") / f"{scenario.name}-compare"
-    written = write_comparison(results, out, figures=not args.no_figures)
-    print(f"wrote {len(written)} files to {out}")
+    folder = output_folder(args.out, Path("varact-runs") / f"{scenario.name}-compare",
+                           args.force)
+    with folder as staging:
+        results = [scenario.run(name, duration=args.duration) for name in names]
+        runs = {result.allocator: result.metrics for result in results}
+        print(f"{scenario.name}: {scenario.description}".rstrip(": "))
+        print(metrics_table(runs))
+        written = write_comparison(results, staging, figures=not args.no_figures)
+    print(f"wrote {len(written)} files to {folder.target}")
     return 0

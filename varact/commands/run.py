@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from varact.commands._common import guarded, resolve_scenario, write_run
+from varact.commands._output import output_folder
 from varact.sim import metrics_table
 
 
@@ -16,7 +17,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         description="Run one scenario (a TOML file, or the name of a bundled scenario).")
     parser.add_argument("scenario", help="scenario file (or bundled scenario name)")
     parser.add_argument("--allocator", help="allocator to use instead of the scenario's")
-    parser.add_argument("--out", type=Path, help="output folder (default ./varact-runs/NAME)")
+    parser.add_argument("--out", type=Path, help="output folder, new or empty (default "
+                        "./varact-runs/NAME, replaced on each run); checked before the run")
+    parser.add_argument("--force", action="store_true",
+                        help="replace a non-empty --out folder (atomically, once the run's "
+                        "files are all written)")
     parser.add_argument("--duration", type=float, help="override the duration [s]")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
     parser.add_argument("--animate", action="store_true", help="also write animation.gif")
@@ -24,18 +29,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 @guarded
 def run(args: argparse.Namespace) -> int:
-    """Load, run, report, write."""
+    """Load, check the output folder, run, report, write (the folder appears complete)."""
     scenario = resolve_scenario(args.scenario)
     from varact import allocation
 
     if args.allocator is not None and args.allocator not in allocation.available():
         allocation.get(args.allocator)  # raises with the list of known names
-    result = scenario.run(args.allocator, duration=args.duration)
-    out = args.out or Path("varact-runs") / f"{scenario.name}-{result.allocator}"
-    print(f"{scenario.name}: {scenario.description}".rstrip(": "))
-    print(metrics_table({result.allocator: result.metrics}))
-    for event in result.events:
-        print(f"  t = {event.time:8.2f} s  {event.kind:13s} {event.description}")
-    written = write_run(result, out, figures=not args.no_figures, animation=args.animate)
-    print(f"wrote {len(written)} files to {out}")
+    folder = output_folder(args.out, Path("varact-runs") / f"{scenario.name}-"
+                           f"{args.allocator or scenario.allocator}", args.force)
+    with folder as staging:
+        result = scenario.run(args.allocator, duration=args.duration)
+        print(f"{scenario.name}: {scenario.description}".rstrip(": "))
+        print(metrics_table({result.allocator: result.metrics}))
+        for event in result.events:
+            print(f"  t = {event.time:8.2f} s  {event.kind:13s} {event.description}")
+        written = write_run(result, staging, figures=not args.no_figures,
+                            animation=args.animate)
+    print(f"wrote {len(written)} files to {folder.target}")
     return 1 if result.metrics.get("diverged") and not scenario.expect.get("may_diverge") else 0
