@@ -114,3 +114,24 @@ def test_memory_estimate_bounds_the_memory_a_run_takes_per_step():
     estimated = check_run_budget(1.0, scenario.control_rate, 1,
                                  scenario.vehicle.n_thrusters).memory_bytes / scenario.control_rate
     assert measured < estimated < 3.0 * measured, (measured, estimated)
+
+
+MAGNITUDE_CASES = [
+    ("radius = 10.0", "radius = 1e308", "path.radius"),
+    ("radius = 10.0", "radius = 5e-324", "path.radius"),
+    ("speed = {speed}", "speed = 1.0\nk_s = 1e308", "guidance.k_s"),
+    ("center = [0.0, 0.0]", "center = [1e300, 0.0]", "path.center"),
+]
+
+
+@pytest.mark.parametrize(("old", "new", "key"), MAGNITUDE_CASES,
+                         ids=[c[1].split("\n")[-1] for c in MAGNITUDE_CASES])
+def test_numbers_beyond_any_marine_robot_are_refused_by_the_loader(old, new, key, tmp_path):
+    from varact.errors import ScenarioError
+    from varact.sim import load_scenario
+
+    path = tmp_path / "magnitude.toml"
+    path.write_text(SCENARIO.replace(old, new).format(**DEFAULTS))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.key == key

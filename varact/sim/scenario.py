@@ -36,7 +36,7 @@ from varact.sim.loop import simulate
 from varact.sim.metrics import MetricOptions
 from varact.sim.result import SimulationResult
 from varact.sim.scenario_vehicle import build_efficiency, build_vehicle
-from varact.sim.schema import Table
+from varact.sim.schema import MAX_MAGNITUDE, Table
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -49,6 +49,8 @@ __all__ = ["Scenario", "load_scenario", "parse_scenario", "parse_scenario_text",
 PATH_TYPES = ("line", "circle", "arc", "composite", "parametric", "spline", "seed-curve")
 LAWS = ("auto", "C", "C'")
 ORIENTATIONS = ("none", "fixed", "face-point", "along-path")
+#: smallest radius or segment length of a path [m] (below, curvatures overflow)
+MIN_PATH_LENGTH = 1e-6
 #: ``[expect]`` keys holding true / false
 EXPECT_FLAGS = ("converges", "may_diverge", "saturates", "pinv_zeta_follows",
                 "pinv_zeta_violates")
@@ -146,19 +148,19 @@ def _path(table: Table):
         if kind == "line":
             path = Line(table.vector("start", 2), table.vector("end", 2))
         elif kind == "circle":
-            path = Circle(table.vector("center", 2), table.number("radius", low=0, low_open=True),
+            path = Circle(table.vector("center", 2), table.number("radius", low=MIN_PATH_LENGTH),
                           table.number("start_angle", 0.0), table.boolean("clockwise", False))
         elif kind == "arc":
-            path = Arc(table.vector("center", 2), table.number("radius", low=0, low_open=True),
+            path = Arc(table.vector("center", 2), table.number("radius", low=MIN_PATH_LENGTH),
                        table.number("start_angle"), table.number("sweep"))
         elif kind == "composite":
             moves = []
             for move in table.tables("moves"):
                 what = move.string("type", choices=("line", "arc"))
                 if what == "line":
-                    moves.append(("line", move.number("length", low=0, low_open=True)))
+                    moves.append(("line", move.number("length", low=MIN_PATH_LENGTH)))
                 else:
-                    moves.append(("arc", move.number("radius", low=0, low_open=True),
+                    moves.append(("arc", move.number("radius", low=MIN_PATH_LENGTH),
                                   move.number("sweep")))
                 move.finish()
             if not moves:
@@ -174,6 +176,12 @@ def _path(table: Table):
             if not (isinstance(points, list) and all(
                     isinstance(p, list) and len(p) == 2 for p in points)):
                 table.error("points", "an array of [x, y] pairs", points)
+            for point in points:
+                for item in point:
+                    if isinstance(item, (int, float)) and not isinstance(item, bool) \
+                            and abs(item) > MAX_MAGNITUDE:
+                        table.error("points", f"coordinates of magnitude <= MAX_MAGNITUDE = "
+                                    f"{MAX_MAGNITUDE:g} m", item)
             path = Spline(points, closed=table.boolean("closed", False))
         else:
             path = seed_test_curve(table.number("t_end", 4 * math.pi, low=0, low_open=True))

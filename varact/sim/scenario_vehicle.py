@@ -20,7 +20,7 @@ from varact.plant import (
     VehicleEfficiency,
 )
 from varact.plant.efficiency import start_time
-from varact.sim.schema import Table
+from varact.sim.schema import MAX_MAGNITUDE, Table
 
 __all__ = ["build_efficiency", "build_vehicle"]
 
@@ -91,6 +91,12 @@ def _build_dynamics(table: Table):
             if not (isinstance(rows, list) and len(rows) == 3
                     and all(isinstance(r, list) and len(r) == 3 for r in rows)):
                 table.error(key, "a 3 x 3 array of numbers", rows)
+            for row in rows:
+                for item in row:
+                    if isinstance(item, (int, float)) and not isinstance(item, bool) \
+                            and abs(item) > MAX_MAGNITUDE:
+                        table.error(key, f"entries of magnitude <= MAX_MAGNITUDE = "
+                                    f"{MAX_MAGNITUDE:g}", item)
             return rows
         dynamics = Fossen3DOF(
             table.number("mass", low=0.0, low_open=True),

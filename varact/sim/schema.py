@@ -13,7 +13,7 @@ from typing import Any
 
 from varact.errors import Described, ScenarioError, ValidationError
 
-__all__ = ["MISSING", "Table"]
+__all__ = ["MAX_MAGNITUDE", "MISSING", "Table"]
 
 
 class _Missing:
@@ -23,6 +23,9 @@ class _Missing:
 
 #: marker for a required key
 MISSING: Any = _Missing()
+
+#: largest magnitude of any number in a scenario file (the loader refuses larger ones)
+MAX_MAGNITUDE = 1e12
 
 
 def _type_name(value: object) -> str:
@@ -91,6 +94,10 @@ class Table:
         if isinstance(value, bool) or not isinstance(value, (int, float)) \
                 or not math.isfinite(value):
             self.error(key, "a finite number", Described(_type_name(value)))
+        if abs(value) > MAX_MAGNITUDE:
+            self.error(key, f"a number of magnitude <= MAX_MAGNITUDE = {MAX_MAGNITUDE:g}",
+                       value, "Scenario numbers are SI values of a marine robot; larger ones "
+                       "overflow the computations.")
         too_low = low is not None and (value <= low if low_open else value < low)
         too_high = high is not None and (value >= high if high_open else value > high)
         if too_low or too_high:
@@ -148,6 +155,9 @@ class Table:
             if isinstance(item, bool) or not isinstance(item, (int, float)) \
                     or not math.isfinite(item):
                 self.error(key, what, Described(f"an item that is {_type_name(item)}"))
+            if abs(item) > MAX_MAGNITUDE:
+                self.error(key, f"{what} of magnitude <= MAX_MAGNITUDE = {MAX_MAGNITUDE:g}",
+                           item)
         return [float(item) for item in value]
 
     def strings(self, key: str, default: Any = MISSING) -> list[str]:
