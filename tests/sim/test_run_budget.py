@@ -40,30 +40,45 @@ DEFAULTS = {"duration": 1.0, "control_rate": 100.0, "step": "", "speed": 1.0, "x
 
 CASES = [
     ("duration-1e12", {"duration": 1e12}, "scenario.duration", "10,000,000"),
-    ("duration-1e308", {"duration": 1e308}, "scenario.duration", "10,000,000"),
+    ("duration-1e308", {"duration": 1e308}, "scenario.duration", "MAX_MAGNITUDE = 1e+12"),
     ("rate-1e-300", {"control_rate": 1e-300}, "scenario.control_rate", "at least one"),
     ("rate-1e9", {"duration": 60.0, "control_rate": 1e9}, "scenario.duration", "10,000,000"),
     ("step-1e-300", {"step": "integration_step = 1e-300"}, "scenario.integration_step",
      "100,000,000"),
-    ("start-1e300", {"x": 1e300}, "initial.state", "1e+08"),
+    ("start-1e300", {"x": 1e300}, "initial.state", "MAX_MAGNITUDE = 1e+12"),
+    ("start-1e10", {"x": 1e10}, "initial.state", "MAX_POSITION = 1e+08"),
     ("speed-5e-324", {"speed": 5e-324}, "guidance.speed", "1e-06"),
 ]
 
 
+#: cases that hang the unfixed loader run in a subprocess with a timeout; the others in-process
+HANGS = {"step-1e-300"}
+
+
 @pytest.mark.parametrize(("case", "values", "key", "limit"), CASES, ids=[c[0] for c in CASES])
-def test_absurd_scenario_is_refused_fast_naming_the_limit(case, values, key, limit, tmp_path):
+def test_absurd_scenario_is_refused_fast_naming_the_limit(case, values, key, limit, tmp_path,
+                                                          capsys, monkeypatch):
     path = tmp_path / f"{case}.toml"
     path.write_text(SCENARIO.format(**{**DEFAULTS, **values}))
     out = tmp_path / "out"
-    try:
-        result = subprocess.run([sys.executable, "-m", "varact.cli", "run", str(path), "--out",
-                                 str(out), "--no-figures"], cwd=tmp_path, capture_output=True,
-                                text=True, check=False, timeout=120)
-    except subprocess.TimeoutExpired:
-        pytest.fail(f"{case}: not refused within 120 s")
-    assert result.returncode == 2, (result.stdout, result.stderr[-2000:])
-    assert "Traceback" not in result.stderr
-    assert str(path) in result.stderr and key in result.stderr and limit in result.stderr
+    arguments = ["run", str(path), "--out", str(out), "--no-figures"]
+    if case in HANGS:
+        try:
+            result = subprocess.run([sys.executable, "-m", "varact.cli", *arguments],
+                                    cwd=tmp_path, capture_output=True, text=True, check=False,
+                                    timeout=120)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"{case}: not refused within 120 s")
+        code, stderr = result.returncode, result.stderr
+    else:
+        from varact.cli import main
+
+        monkeypatch.chdir(tmp_path)
+        code = main(arguments)
+        stderr = capsys.readouterr().err
+    assert code == 2, stderr[-2000:]
+    assert "Traceback" not in stderr
+    assert str(path) in stderr and key in stderr and limit in stderr
     assert not out.exists()
 
 
@@ -95,6 +110,7 @@ def test_a_run_at_the_limit_is_accepted_by_the_budget():
         check_run_budget(MAX_CONTROL_STEPS / 100.0, 100.0, 11, 1)
 
 
+@pytest.mark.slow
 def test_memory_estimate_bounds_the_memory_a_run_takes_per_step():
     from varact.sim.budget import check_run_budget
     from varact.sim.library import library_scenarios

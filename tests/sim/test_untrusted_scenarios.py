@@ -55,21 +55,44 @@ def _assert_clean_failure(result, path, out, key):
     assert not out.exists()
 
 
+#: cases that hang the unfixed loader: run in a subprocess with a timeout (the others run
+#: the command in-process, which is faster)
+HANGS = {"tower-of-powers", "power-of-ten-tower"}
+
+
 @pytest.mark.parametrize(("case", "text", "key"), CASES, ids=[c[0] for c in CASES])
-def test_hostile_scenario_is_a_clean_fast_error(case, text, key, tmp_path):
+def test_hostile_scenario_is_a_clean_fast_error(case, text, key, tmp_path, capsys,
+                                                monkeypatch):
     path = tmp_path / f"{case}.toml"
     path.write_text(text, encoding="utf-8")
     out = tmp_path / "out"
-    try:
-        result = _run(path, out, tmp_path)
-    except subprocess.TimeoutExpired:
-        pytest.fail(f"{case}: the loader did not return within 120 s")
+    if case in HANGS:
+        try:
+            result = _run(path, out, tmp_path)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"{case}: the loader did not return within 120 s")
+    else:
+        result = _in_process(path, out, capsys, monkeypatch)
     _assert_clean_failure(result, path, out, key)
 
 
-def test_invalid_utf8_is_a_clean_error_naming_the_file(tmp_path):
+def _in_process(path, out, capsys, monkeypatch):
+    from varact.cli import main
+
+    monkeypatch.chdir(path.parent)
+    try:
+        code = main(["run", str(path), "--out", str(out), "--no-figures"])
+    except BaseException as error:  # an uncaught error is what the command would print
+        code, captured = 1, capsys.readouterr()
+        return subprocess.CompletedProcess([], code, captured.out,
+                                           captured.err + f"Traceback: {error!r}")
+    captured = capsys.readouterr()
+    return subprocess.CompletedProcess([], code, captured.out, captured.err)
+
+
+def test_invalid_utf8_is_a_clean_error_naming_the_file(tmp_path, capsys, monkeypatch):
     path = tmp_path / "latin1.toml"
     path.write_bytes(_parametric("t").encode() + b'\n# caf\xe9 \xff\xfe\n')
     out = tmp_path / "out"
-    result = _run(path, out, tmp_path)
+    result = _in_process(path, out, capsys, monkeypatch)
     _assert_clean_failure(result, path, out, "UTF-8")
