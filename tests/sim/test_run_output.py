@@ -29,6 +29,15 @@ def _varact(*args, cwd):
                           check=False, timeout=600)
 
 
+def _in_process(*args, cwd, capsys, monkeypatch):
+    from varact.cli import main
+
+    monkeypatch.chdir(cwd)
+    code = main(list(args))
+    captured = capsys.readouterr()
+    return subprocess.CompletedProcess(args, code, captured.out, captured.err)
+
+
 def _wait_for(predicate, timeout=300.0):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -66,34 +75,35 @@ def test_sigkill_while_writing_leaves_no_partial_output_and_the_next_run_cleans_
     assert not [name for name in names if name.startswith(".")]
 
 
-@pytest.mark.slow
-def test_non_empty_out_is_refused_before_running_and_force_replaces_it(tmp_path):
+def test_non_empty_out_is_refused_before_running_and_force_replaces_it(tmp_path, capsys,
+                                                                       monkeypatch):
     out = tmp_path / "out"
     out.mkdir()
     (out / "stale.csv").write_text("from an earlier run\n")
-    refused = _varact("run", "crab3-loss", "--out", str(out), "--duration", "2",
-                      "--no-figures", cwd=tmp_path)
+    refused = _in_process("run", "crab3-loss", "--out", str(out), "--duration", "2",
+                          "--no-figures", cwd=tmp_path, capsys=capsys, monkeypatch=monkeypatch)
     assert refused.returncode == 2
     assert "--out" in refused.stderr and "--force" in refused.stderr
     assert "settling time" not in refused.stdout  # nothing was simulated
     assert [p.name for p in out.iterdir()] == ["stale.csv"]
-    forced = _varact("run", "crab3-loss", "--out", str(out), "--duration", "2",
-                     "--no-figures", "--force", cwd=tmp_path)
+    forced = _in_process("run", "crab3-loss", "--out", str(out), "--duration", "2",
+                         "--no-figures", "--force", cwd=tmp_path, capsys=capsys,
+                         monkeypatch=monkeypatch)
     assert forced.returncode == 0, forced.stderr[-2000:]
     assert sorted(p.name for p in out.iterdir()) == ["events.json", "metrics.json",
                                                       "timeseries.csv"]
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("case", ["a-file", "under-a-file", "unwritable"])
-def test_invalid_or_unwritable_out_is_refused_before_simulating(case, tmp_path):
+def test_invalid_or_unwritable_out_is_refused_before_simulating(case, tmp_path, capsys,
+                                                                monkeypatch):
     (tmp_path / "plain").write_text("x")
     out = {"a-file": tmp_path / "plain", "under-a-file": tmp_path / "plain" / "sub",
            "unwritable": Path("/proc/varact-cannot-write-here")}[case]
     for command in (("run", "crab3-loss"), ("compare", "crab3-loss", "--allocators", "qp")):
-        result = _varact(*command, "--out", str(out), "--duration", "30", "--no-figures",
-                         cwd=tmp_path)
+        result = _in_process(*command, "--out", str(out), "--duration", "30", "--no-figures",
+                             cwd=tmp_path, capsys=capsys, monkeypatch=monkeypatch)
         assert result.returncode == 2, (command, result.stderr[-2000:])
         assert "Traceback" not in result.stderr and "--out" in result.stderr
         assert "settling time" not in result.stdout  # refused before the simulation
