@@ -30,6 +30,7 @@ from varact.guidance import wrap_angle
 from varact.plant import Vehicle, VehicleEfficiency, check_efficiency
 from varact.plant.integrators import INTEGRATORS, integrate
 from varact.sim import columns as col
+from varact.sim.budget import check_run_budget
 from varact.sim.metrics import ActuatorLimits, MetricOptions, compute_metrics
 from varact.sim.result import SimEvent, SimulationResult
 
@@ -148,7 +149,6 @@ def simulate(
     duration = check_positive("duration", duration)
     control_rate = check_positive("control_rate", control_rate)
     dt = 1.0 / control_rate
-    steps = _step_count(duration, dt)
     if method != "adaptive" and method not in INTEGRATORS:
         raise ValidationError("method", f"one of {sorted(INTEGRATORS) + ['adaptive']}", method)
     substeps = 1
@@ -158,10 +158,12 @@ def simulate(
         if substeps < 1 or abs(substeps * h - dt) > 1e-9 * dt:
             raise ValidationError("integration_step",
                                   f"a divisor of the control period {dt:g} s", h)
+    state = vehicle.check_state(initial_state, "initial_state")
+    check_run_budget(duration, control_rate, substeps, vehicle.n_thrusters, initial_position=state)
+    steps = _step_count(duration, dt)
     controller = Controller(vehicle, path, allocator, law=law,
                             allocator_options=allocator_options, control_rate=control_rate,
                             effort=effort, effort_linear=effort_linear)
-    state = vehicle.check_state(initial_state, "initial_state")
     controller.reset(state, None if initial_s is None else float(
         as_finite_array("initial_s", initial_s, ())))
     options = metric_options or MetricOptions()
