@@ -315,12 +315,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeat", type=int, default=500, help="timed calls per row (500)")
-    parser.add_argument(
-        "--allocators",
-        nargs="+",
-        default=None,
-        help="allocator names (default: every built-in, qp also with path=hard)",
-    )
+    from varact.commands._common import add_allocators_argument
+
+    add_allocators_argument(parser, help="allocators, comma- or space-separated (default: "
+                            "every built-in, qp also with path=hard)")
     parser.add_argument("--solvers", nargs="+", default=None, help="QP backends (default: all)")
     parser.add_argument("--no-baselines", action="store_true", help="skip the baselines")
     parser.add_argument("--no-build", action="store_true", help="skip the with-build timings")

@@ -11,7 +11,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "check_common_options", "main"]
 
 #: sub-command name -> module providing ``add_parser`` and ``run``.
 COMMANDS: dict[str, str] = {
@@ -43,13 +43,48 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_common_options(args: argparse.Namespace) -> None:
+    """Check the options several commands share, before any command runs.
+
+    ``--duration`` must be a finite number > 0 (0 is not "the default"); a single
+    ``--allocator`` must be registered (a misspelt name gets suggestions). ``--allocators``
+    is checked while parsing (:func:`varact.commands._common.add_allocators_argument`).
+
+    Raises
+    ------
+    ValidationError
+        Naming the option, what it expects and what it got.
+    """
+    from varact.commands._common import check_duration, did_you_mean
+
+    if getattr(args, "duration", None) is not None:
+        check_duration(args.duration)
+    allocator = getattr(args, "allocator", None)
+    if isinstance(allocator, str):
+        from varact import allocation
+        from varact.errors import ValidationError
+
+        known = allocation.available()
+        if allocator not in known:
+            raise ValidationError("--allocator", "a registered allocator ("
+                                  + ", ".join(known) + ")", allocator,
+                                  did_you_mean(allocator, known).strip() or None)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``varact`` console script; returns the exit status."""
+    from varact.commands._common import fail
+    from varact.errors import ValidationError
+
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
         return 0
+    try:
+        check_common_options(args)
+    except ValidationError as error:
+        return fail(str(error))
     module = importlib.import_module(COMMANDS[args.command])
     return int(module.run(args) or 0)
 

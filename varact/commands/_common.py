@@ -2,19 +2,28 @@
 
 from __future__ import annotations
 
+import argparse
+import difflib
+import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from importlib import resources
 from pathlib import Path
 
-from varact.errors import VaractError
+from varact.errors import ScenarioError, ValidationError, VaractError
 from varact.sim import SimulationResult, load_scenario, metrics_table
 from varact.sim.output import write_csv, write_json, write_text
 from varact.sim.scenario import Scenario
 
 __all__ = [
+    "AllocatorList",
+    "add_allocators_argument",
     "bundled_scenarios",
+    "check_duration",
+    "did_you_mean",
     "fail",
+    "library_scenario_files",
+    "parse_allocators",
     "resolve_scenario",
     "write_comparison",
     "write_run",
@@ -30,29 +39,124 @@ def fail(message: str, status: int = USAGE_ERROR) -> int:
     return status
 
 
+def did_you_mean(name: str, known: Iterable[str]) -> str:
+    """``" Did you mean 'qp'?"`` for the known names closest to ``name`` ("" if none is close)."""
+    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.5)
+    if not close:
+        return ""
+    return " Did you mean " + " or ".join(repr(c) for c in close) + "?"
+
+
+#: shipped files that are not scenarios (the documented template of every key)
+NOT_SCENARIOS = ("schema",)
+
+
 def bundled_scenarios() -> dict[str, Path]:
-    """Scenario name (file stem) -> path, for the scenarios shipped with varact."""
+    """Scenario name (file stem) -> path, for the example scenarios shipped with varact.
+
+    ``schema.toml`` (the documented template) is not a scenario and is left out; the
+    library scenarios are :func:`library_scenario_files`.
+    """
     folder = resources.files("varact") / "scenarios"
     found = {}
     for item in folder.iterdir():
-        if item.name.endswith(".toml"):
+        if item.name.endswith(".toml") and item.name[:-5] not in NOT_SCENARIOS:
             found[item.name[:-5]] = Path(str(item))
     return dict(sorted(found.items()))
 
 
+def library_scenario_files() -> dict[str, Path]:
+    """Scenario name -> path for the scenario library (``varact.sim.library``)."""
+    from varact.sim.library import library_scenarios
+
+    return library_scenarios()
+
+
+def all_scenario_names() -> dict[str, Path]:
+    """Every scenario runnable by name: the examples, then the library (examples win)."""
+    found = dict(library_scenario_files())
+    found.update(bundled_scenarios())
+    return found
+
+
 def resolve_scenario(name_or_path: str) -> Scenario:
-    """Load a scenario from a file path, or by the name of a bundled scenario."""
+    """Load a scenario from a file path, or by the name of a bundled or library scenario."""
     path = Path(name_or_path)
     if not path.exists():
-        bundled = bundled_scenarios()
-        if name_or_path in bundled:
-            path = bundled[name_or_path]
+        known = all_scenario_names()
+        if name_or_path in known:
+            path = known[name_or_path]
         elif not name_or_path.endswith(".toml"):
-            from varact.errors import ScenarioError
-
-            raise ScenarioError(name_or_path, "<file>", "a scenario file or one of the bundled "
-                                "scenarios: " + ", ".join(bundled), "no such file")
+            raise ScenarioError(name_or_path, "<file>", "a scenario file or the name of a "
+                                "bundled or library scenario (varact list shows them)",
+                                "no such file",
+                                did_you_mean(name_or_path, known).strip() or None)
     return load_scenario(path)
+
+
+def check_duration(value: float | None, name: str = "--duration") -> float | None:
+    """A duration given on the command line: ``None`` (not given) or a finite number > 0 [s]."""
+    if value is None:
+        return None
+    if not math.isfinite(value) or value <= 0:
+        raise ValidationError(name, "a finite duration > 0 [s]", value,
+                              "Leave the option out to use the scenario's own duration.")
+    return float(value)
+
+
+def parse_allocators(items: str | Sequence[str]) -> list[str]:
+    """Allocator names from ``--allocators``: ``"a,b"``, ``["a", "b"]`` or ``["a,b", "c"]``.
+
+    Names are separated by commas and/or given as separate arguments (the one syntax of
+    every command). Raises a :class:`ValidationError` for an empty list, an empty name, a
+    repeated name, or an unknown name (with the closest known names suggested).
+    """
+    from varact import allocation
+
+    pieces = [items] if isinstance(items, str) else list(items)
+    names: list[str] = []
+    for piece in pieces:
+        for part in piece.split(","):
+            name = part.strip()
+            if not name:
+                raise ValidationError("--allocators", "allocator names separated by commas "
+                                      "(e.g. qp,hqp)", ",".join(pieces) or "''",
+                                      "Leave the option out for the default allocators.")
+            if name in names:
+                raise ValidationError("--allocators", "each allocator once", name)
+            names.append(name)
+    known = allocation.available()
+    for name in names:
+        if name not in known:
+            raise ValidationError("--allocators", "registered allocator names ("
+                                  + ", ".join(known) + ")", name,
+                                  did_you_mean(name, known).strip() or None)
+    return names
+
+
+class AllocatorList(argparse.Action):
+    """``--allocators a,b`` or ``--allocators a b``: checked names, a list in the namespace."""
+
+    def __call__(self, parser, namespace, values, option_string=None):  # noqa: D102
+        try:
+            setattr(namespace, self.dest, parse_allocators(values))
+        except ValidationError as error:
+            parser.error(str(error))
+
+
+def add_allocators_argument(parser: argparse.ArgumentParser,
+                            default: Sequence[str] | None = None,
+                            help: str | None = None) -> None:
+    """Add ``--allocators`` with the syntax shared by every command.
+
+    Names separated by commas, by spaces, or both (``qp,hqp``, ``qp hqp``); unknown or
+    empty names are refused before anything runs, with suggestions for misspelt names.
+    """
+    if help is None:
+        shown = ",".join(default) if default else "the command's default"
+        help = f"allocators, comma- or space-separated (default: {shown})"
+    parser.add_argument("--allocators", nargs="+", action=AllocatorList, metavar="NAME",
+                        default=None if default is None else list(default), help=help)
 
 
 def write_run(result: SimulationResult, out: Path, figures: bool = True,
@@ -94,12 +198,28 @@ def write_comparison(results: Sequence[SimulationResult], out: Path,
     return written
 
 
+def _with_suggestion(error: VaractError) -> str:
+    """The error's message, with "did you mean" for an unknown allocator name."""
+    from varact.errors import UnknownAllocatorError
+
+    message = str(error)
+    if isinstance(error, UnknownAllocatorError) and "Did you mean" not in message:
+        import re
+
+        from varact import allocation
+
+        match = re.search(r"unknown allocator '([^']*)'", message)
+        if match:
+            message += did_you_mean(match.group(1), allocation.available())
+    return message
+
+
 def guarded(function):
     """Turn a :class:`VaractError` (bad input) into a clean message and exit status 2."""
     def wrapper(args) -> int:
         try:
             return function(args)
         except VaractError as error:
-            return fail(str(error))
+            return fail(_with_suggestion(error))
     wrapper.__doc__ = function.__doc__
     return wrapper

@@ -11,7 +11,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from varact.commands._common import fail, guarded, resolve_scenario, write_comparison
+from varact.commands._common import (
+    add_allocators_argument,
+    fail,
+    guarded,
+    resolve_scenario,
+    write_comparison,
+)
 from varact.sim import metrics_table
 
 
@@ -26,8 +32,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help="scenario file (or bundled scenario name); omit with --all")
     parser.add_argument("--all", action="store_true",
                         help="run every scenario of the library (varact.sim.library)")
-    parser.add_argument("--allocators", help="comma-separated names (default: each scenario's "
-                        "[allocation] compare list)")
+    add_allocators_argument(parser, help="allocators, comma- or space-separated (default: "
+                            "each scenario's [allocation] compare list)")
     parser.add_argument("--out", type=Path, help="output folder (default ./varact-runs/NAME, "
                         "or ./varact-runs/library with --all)")
     parser.add_argument("--duration", type=float, help="override the duration [s]")
@@ -39,9 +45,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _names(args: argparse.Namespace) -> list[str] | None:
-    if not args.allocators:
-        return None
-    return [n.strip() for n in args.allocators.split(",") if n.strip()]
+    return list(args.allocators) if args.allocators else None
 
 
 def _run_all(args: argparse.Namespace) -> int:

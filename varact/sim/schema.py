@@ -7,6 +7,7 @@ and ``finish`` rejects the keys nobody read (typos are errors, not silently igno
 from __future__ import annotations
 
 import contextlib
+import difflib
 import math
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
@@ -76,8 +77,12 @@ class Table:
         self._read.add(key)
         if key not in self.data:
             if default is MISSING:
+                near = difflib.get_close_matches(key, [k for k in self.data if k not in
+                                                       self._read], n=1, cutoff=0.6)
+                found = f"nothing, but an unknown key {near[0]!r}" if near else "nothing"
+                hint = f"Did you mean {key!r} instead of {near[0]!r}?" if near else None
                 raise ScenarioError(self.file, self.key_path(key), "this key (it is required)",
-                                    Described("nothing"))
+                                    Described(found), hint)
             return default
         return self.data[key]
 
@@ -199,6 +204,8 @@ class Table:
         for key in self.data:
             if key not in self._read and not (allowed_extra and allowed_extra(key)):
                 known = sorted(self._read)
+                near = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+                guess = f"Did you mean {near[0]!r}? " if near else ""
                 raise ScenarioError(self.file, self.key_path(key), "a known key",
                                     Described(f"unknown key {key!r}"),
-                                    f"Known keys here: {', '.join(known) or '(none)'}.")
+                                    f"{guess}Known keys here: {', '.join(known) or '(none)'}.")

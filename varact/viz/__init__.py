@@ -10,12 +10,15 @@ drawn and labelled where they happened.
 - :func:`plot_tracking`: y1, psi - delta and nu against time.
 - :func:`plot_forces`: commanded and produced force per thruster, limits and dead zones.
 - :func:`plot_efficiencies`: d_i(t), and the controller's estimate where it differs.
+- :func:`plot_comparison`: allocators side by side after a fault, one shared time axis:
+  |y1|, heading, yaw rate and the forces against their limits as small multiples.
 - :func:`plot_allocation_times`: allocation time histogram per allocator, median and p99.
 - :func:`animate`: a GIF of the run (needs pillow).
 - :func:`save_figures`: the standard set as PNG files, written atomically.
 """
 
 from varact.viz.animation import MissingDependencyError, animate, pillow_available
+from varact.viz.comparison import plot_comparison
 from varact.viz.efficiency import plot_efficiencies
 from varact.viz.forces import plot_forces
 from varact.viz.save import save_figure, save_figures
@@ -29,6 +32,7 @@ __all__ = [
     "draw_vehicle",
     "pillow_available",
     "plot_allocation_times",
+    "plot_comparison",
     "plot_efficiencies",
     "plot_forces",
     "plot_tracking",

@@ -22,11 +22,17 @@ __all__ = [
     "column",
     "default_title",
     "efficiency_array",
+    "coincident_groups",
+    "efficiency_change",
     "event_label",
+    "event_label_rows",
     "force_unit",
     "mark_events",
+    "note_coincident",
     "result_labels",
+    "set_title_above_events",
     "thrust_array",
+    "thruster_name",
 ]
 
 #: the events drawn as vertical lines by default (fallbacks can happen at every step)
@@ -86,35 +92,124 @@ def collect_events(results: Sequence[SimulationResult],
     return sorted(events, key=lambda event: event.time)
 
 
-def event_label(event: SimEvent, vehicle: Any = None) -> str:
-    """A short label for an event line, e.g. ``"fault T2"`` or ``"law C'"``."""
+def thruster_name(vehicle: Any, index: int) -> str:
+    """The name of thruster ``index``: its own name, else ``T1`` ... ``Tn`` (1-based)."""
+    names = getattr(vehicle, "thruster_names", None)
+    if names is not None and 0 <= index < len(names):
+        return str(names[index])
+    return f"T{index + 1}"
+
+
+def efficiency_change(event: SimEvent, result: SimulationResult | None) -> int:
+    """+1 if the efficiency of the event's thruster rises after it (a recovery), -1 if it falls.
+
+    Read from the result's recorded efficiency: the last sample before the event against the
+    last sample before the thruster's next event (or the end of the run). 0 when it cannot
+    be told (no result, no thruster, no efficiency column, no change); a recorded ``value``
+    above 0.999 of a step with no result counts as a recovery.
+    """
+    data = event.data or {}
+    thruster = data.get("thruster")
+    if not isinstance(thruster, (int, np.integer)) or isinstance(thruster, bool):
+        return 0
+    if result is None or efficiency_column(int(thruster)) not in result.timeseries.columns:
+        value = data.get("value")
+        return 1 if isinstance(value, (int, float)) and value >= 0.999 else 0
+    t = result.timeseries["t"].to_numpy(dtype=float)
+    d = result.timeseries[efficiency_column(int(thruster))].to_numpy(dtype=float)
+    if t.size == 0:
+        return 0
+    later = [e.time for e in result.events if e.kind == "fault" and e.time > event.time
+             and (e.data or {}).get("thruster") == thruster]
+    end = min(later) if later else math.inf
+    before = d[max(0, int(np.searchsorted(t, event.time, side="left")) - 1)]
+    after_index = int(np.searchsorted(t, end, side="left")) - 1
+    after = d[min(max(after_index, 0), t.size - 1)]
+    if not (np.isfinite(before) and np.isfinite(after)) or abs(after - before) < 1e-9:
+        return 0
+    return 1 if after > before else -1
+
+
+def event_label(event: SimEvent, vehicle: Any = None,
+                result: SimulationResult | None = None) -> str:
+    """A short label for an event line, e.g. ``"fault T2"``, ``"recovery T2"``, ``"law C'"``.
+
+    Thrusters are named as everywhere else (:func:`thruster_name`); a thruster whose
+    efficiency rises again (read from ``result`` when given) is a ``"recovery"``, not a
+    fault; a switch to no law at all reads ``"cannot follow"``.
+    """
     style = EVENT_STYLES.get(event.kind)
     short = style.short if style else event.kind
     data = event.data or {}
     thruster = data.get("thruster")
     if isinstance(thruster, (int, np.integer)) and not isinstance(thruster, bool):
-        names = getattr(vehicle, "thruster_names", None)
-        if names is not None and 0 <= int(thruster) < len(names):
-            return f"{short} {names[int(thruster)]}"
-        return f"{short} T{int(thruster)}"
+        if event.kind == "fault" and efficiency_change(event, result) > 0:
+            short = "recovery"
+        return f"{short} {thruster_name(vehicle, int(thruster))}"
     target = data.get("to")
-    if isinstance(target, str):
+    if event.kind == "cannot-follow":
+        return short
+    if isinstance(target, str) and target and target != "none":
         return f"{short} {target}"
     return short
 
 
+#: font size [pt] of the event labels
+EVENT_FONT_SIZE = 7.0
+#: height [pt] of one row of event labels
+EVENT_ROW_HEIGHT = 9.5
+#: rows of event labels at most (further events go back to the first row)
+EVENT_ROWS = 4
+
+
+def _label_width_fraction(text: str, ax: Axes) -> float:
+    """Estimated width of a label as a fraction of the width of ``ax`` (before layout)."""
+    fig = ax.figure
+    width_in = fig.get_figwidth() * ax.get_position().width
+    text_in = 0.62 * EVENT_FONT_SIZE * len(text) / 72.0
+    return text_in / max(width_in, 1e-6)
+
+
+def _event_rows(positions: Sequence[float], widths: Sequence[float]) -> list[int]:
+    """Greedy rows: a label goes on the first row where it clears the labels already there."""
+    occupied: list[list[tuple[float, float]]] = [[] for _ in range(EVENT_ROWS)]
+    rows = []
+    for x, w in zip(positions, widths, strict=True):
+        span = (x - 0.5 * w - 0.01, x + 0.5 * w + 0.01)
+        for row, spans in enumerate(occupied):
+            if all(span[1] <= a or span[0] >= b for a, b in spans):
+                spans.append(span)
+                rows.append(row)
+                break
+        else:
+            rows.append(len(rows) % EVENT_ROWS)
+    return rows
+
+
 def mark_events(axes: Sequence[Axes], events: Sequence[SimEvent], vehicle: Any = None,
-                label_axes: Axes | None = None) -> list[Any]:
+                label_axes: Axes | None = None,
+                result: SimulationResult | None = None) -> list[Any]:
     """Draw each event as a vertical line on every axes, labelled on ``label_axes``.
 
-    The labels sit just above the top of ``label_axes`` (default: the first axes), on up to
-    three staggered rows so that close events stay readable. Returns the line artists.
+    The labels sit just above the top of ``label_axes`` (default: the first axes), on as
+    many rows (each :data:`EVENT_ROW_HEIGHT` points high) as needed for labels not to
+    overlap; a label near the left or right edge is aligned so that it stays inside the
+    axes' width. The axes records the number of rows used (:func:`event_label_rows`) so its
+    title can be lifted above them. Returns the line artists.
     """
-    lines = []
+    lines: list[Any] = []
     if not axes:
         return lines
     label_axes = axes[0] if label_axes is None else label_axes
-    for index, event in enumerate(events):
+    low, high = label_axes.get_xlim()
+    for event in events:
+        low, high = min(low, event.time), max(high, event.time)
+    span = high - low if high > low else 1.0
+    texts = [event_label(event, vehicle, result) for event in events]
+    positions = [(event.time - low) / span for event in events]
+    widths = [_label_width_fraction(text, label_axes) for text in texts]
+    rows = _event_rows(positions, widths)
+    for event, text, x, w, row in zip(events, texts, positions, widths, rows, strict=True):
         style = EVENT_STYLES.get(event.kind)
         color, linestyle = (style.color, style.linestyle) if style else ("k", ":")
         for ax in axes:
@@ -122,11 +217,66 @@ def mark_events(axes: Sequence[Axes], events: Sequence[SimEvent], vehicle: Any =
                               alpha=0.8, zorder=1)
             line.set_gid(f"event-{event.kind}")
             lines.append(line)
-        label_axes.text(event.time, 1.01 + 0.07 * (index % 3), event_label(event, vehicle),
-                        transform=label_axes.get_xaxis_transform(), color=color,
-                        fontsize=7, ha="center", va="bottom", clip_on=False,
-                        gid=f"event-label-{event.kind}")
+        ha = "right" if x + 0.5 * w > 0.98 else ("left" if x - 0.5 * w < 0.02 else "center")
+        label_axes.annotate(text, xy=(event.time, 1.0), xycoords=label_axes.get_xaxis_transform(),
+                            xytext=(0.0, 2.0 + EVENT_ROW_HEIGHT * row),
+                            textcoords="offset points", color=color, fontsize=EVENT_FONT_SIZE,
+                            ha=ha, va="bottom", annotation_clip=False,
+                            gid=f"event-label-{event.kind}")
+    used = max(rows) + 1 if rows else 0
+    label_axes._varact_event_rows = max(getattr(label_axes, "_varact_event_rows", 0), used)
     return lines
+
+
+def event_label_rows(ax: Axes) -> int:
+    """Rows of event labels :func:`mark_events` put above ``ax`` (0 if none)."""
+    return int(getattr(ax, "_varact_event_rows", 0))
+
+
+def set_title_above_events(ax: Axes, title: str) -> None:
+    """Set the axes title, lifted above the event labels drawn on ``ax``."""
+    ax.set_title(title, pad=6.0 + EVENT_ROW_HEIGHT * event_label_rows(ax))
+
+
+def coincident_groups(curves: Sequence[NDArray[np.float64]], labels: Sequence[str],
+                      tolerance: float = 1.0e-3) -> list[list[str]]:
+    """Groups (two or more) of results whose curves coincide to ``tolerance`` of their range.
+
+    Curves coincide when they have the same length and differ nowhere by more than
+    ``tolerance`` times the largest finite range of all the curves (NaNs must match).
+    """
+    finite = [c[np.isfinite(c)] for c in curves]
+    ranges = [float(np.ptp(c)) for c in finite if c.size]
+    scale = max(ranges, default=0.0) or 1.0
+    groups: list[list[int]] = []
+    for i, curve in enumerate(curves):
+        for group in groups:
+            other = curves[group[0]]
+            if other.shape == curve.shape and np.array_equal(
+                    np.isnan(other), np.isnan(curve)) and np.allclose(
+                    np.nan_to_num(other), np.nan_to_num(curve), rtol=0.0,
+                    atol=tolerance * scale):
+                group.append(i)
+                break
+        else:
+            groups.append([i])
+    return [[labels[i] for i in group] for group in groups if len(group) > 1]
+
+
+def note_coincident(ax: Axes, groups: Sequence[Sequence[str]], outside: bool = False) -> Any:
+    """Write "a and b coincide" on ``ax`` (``None`` if no group), one line per group.
+
+    Inside the lower left corner, or with ``outside`` beside the axes' lower right corner
+    (where a legend placed outside on the right leaves room).
+    """
+    if not groups:
+        return None
+    text = "\n".join(", ".join(group[:-1]) + f" and {group[-1]} coincide" for group in groups)
+    x, ha = (1.005, "left") if outside else (0.01, "left")
+    return ax.text(x, 0.02, text, transform=ax.transAxes, fontsize=7, color="0.25",
+                   ha=ha, va="bottom", gid="coincide-note",
+                   bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "alpha": 0.8,
+                         "linewidth": 0})
 
 
 def force_unit(vehicle: Any) -> tuple[float, str]:

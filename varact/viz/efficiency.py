@@ -11,7 +11,13 @@ from matplotlib.figure import Figure
 
 from varact.sim.columns import efficiency_column, estimate_column
 from varact.sim.result import SimulationResult
-from varact.viz._common import as_results, collect_events, column, default_title, mark_events
+from varact.viz._common import (
+    as_results,
+    collect_events,
+    column,
+    mark_events,
+    set_title_above_events,
+)
 from varact.viz.style import LABELS, thruster_color
 
 __all__ = ["plot_efficiencies"]
@@ -43,7 +49,8 @@ def plot_efficiencies(
     event_kinds
         Kinds of events drawn as labelled vertical lines.
     title
-        Axes title (default: the label, with the allocator).
+        Axes title (default: "thruster efficiency" and the run's label; never the
+        allocator, since the efficiency is an input of the run).
 
     Returns
     -------
@@ -75,10 +82,12 @@ def plot_efficiencies(
     ax.set_xlabel(LABELS["t"])
     ax.set_ylabel(LABELS["efficiency"])
     ax.grid(True, linewidth=0.4, alpha=0.5)
-    mark_events([ax], collect_events([item], event_kinds), item.vehicle)
+    mark_events([ax], collect_events([item], event_kinds), item.vehicle, result=item)
     ax.legend(loc="lower left", fontsize=8, ncol=min(n, 4))
     if title is None:
-        title = default_title([item])
+        # the efficiency is an input of the run: the title names the scenario, not the
+        # allocator that happened to be drawn
+        title = f"thruster efficiency: {item.label}" if item.label else "thruster efficiency"
     if title:
-        ax.set_title(title, pad=18)
+        set_title_above_events(ax, title)
     return fig

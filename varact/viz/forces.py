@@ -15,18 +15,20 @@ from varact.sim.columns import command_column, thrust_column
 from varact.sim.result import SimulationResult
 from varact.viz._common import (
     as_results,
+    coincident_groups,
     collect_events,
     column,
     default_title,
     force_unit,
     mark_events,
+    note_coincident,
     result_labels,
 )
 from varact.viz.style import (
     DEAD_ZONE_SHADE,
     LABELS,
     LIMIT_SHADE,
-    result_color,
+    result_style,
     thruster_color,
 )
 
@@ -101,11 +103,13 @@ def plot_forces(
         zone = float(vehicle.dead_zones[i]) * scale
         drawn = []
         for index, result in enumerate(items):
-            color = result_color(index) if overlay else thruster_color(i)
             t = column(result, "t")
+            style = result_style(index, t.size, len(items)) if overlay else {
+                "color": thruster_color(i)}
+            color = style["color"]
             produced = column(result, thrust_column(i)) * scale
-            ax.plot(t, produced, color=color, linewidth=1.4, gid="produced",
-                    label=labels[index] if overlay else "produced")
+            ax.plot(t, produced, linewidth=1.4, gid="produced",
+                    label=labels[index] if overlay else "produced", **style)
             drawn.append(produced)
             if show_commands:
                 commanded = column(result, command_column(i)) * scale
@@ -131,13 +135,19 @@ def plot_forces(
                 color="0.25")
         ax.grid(True, linewidth=0.4, alpha=0.5)
     axes[-1].set_xlabel(LABELS["t"])
-    mark_events(axes, collect_events(items, event_kinds), vehicle)
+    mark_events(axes, collect_events(items, event_kinds), vehicle, result=items[0])
+    if overlay:
+        for i, ax in enumerate(axes):
+            note_coincident(ax, coincident_groups(
+                [column(result, thrust_column(i)) for result in items], labels))
     handles = [Line2D([], [], color="0.2", linewidth=1.4, label="produced")]
     if show_commands:
         handles.append(Line2D([], [], color="0.2", linewidth=1.0, linestyle="--",
                               label="commanded"))
     if overlay:
-        handles += [Line2D([], [], color=result_color(k), linewidth=1.4, label=label)
+        handles += [Line2D([], [], linewidth=1.4, label=label,
+                           **{key: value for key, value in result_style(k, 0, len(items))
+                              .items() if key != "markevery"})
                     for k, label in enumerate(labels)]
     axes[0].legend(handles=handles, loc="upper right", fontsize=7,
                    ncol=min(len(handles), 5))

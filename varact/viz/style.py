@@ -17,13 +17,22 @@ __all__ = [
     "RESULT_COLORS",
     "THRUSTER_COLORS",
     "EventStyle",
+    "RESULT_LINESTYLES",
+    "RESULT_MARKERS",
     "result_color",
+    "result_style",
     "thruster_color",
 ]
 
 #: one colour per result (allocator) overlaid on a figure (matplotlib's tab10, reordered)
 RESULT_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
                  "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
+#: one line style per overlaid result, so that coinciding curves stay distinguishable
+RESULT_LINESTYLES = ("-", "--", "-.", ":", (0, (5, 1, 1, 1, 1, 1)), (0, (8, 2)))
+#: one marker per overlaid result (drawn sparsely along the curve)
+RESULT_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">")
+#: about this many markers along each overlaid curve
+MARKERS_PER_CURVE = 8
 #: one colour per thruster (force and efficiency figures)
 THRUSTER_COLORS = ("#0072b2", "#e69f00", "#009e73", "#cc79a7", "#56b4e9",
                    "#d55e00", "#f0e442", "#000000")
@@ -72,6 +81,26 @@ LABELS: dict[str, str] = {
 def result_color(index: int) -> str:
     """Colour of the ``index``-th overlaid result."""
     return RESULT_COLORS[index % len(RESULT_COLORS)]
+
+
+def result_style(index: int, points: int = 0, count: int = 1) -> dict[str, object]:
+    """Line keywords for the ``index``-th of ``count`` overlaid results of ``points`` samples.
+
+    Colour, line style and a sparse marker all change with ``index`` (the markers of
+    successive results are staggered along the curve), so curves that coincide still show
+    which results lie on top of each other. One result alone gets a plain solid line.
+    """
+    style: dict[str, object] = {"color": result_color(index)}
+    if count <= 1:
+        return style
+    style["linestyle"] = RESULT_LINESTYLES[index % len(RESULT_LINESTYLES)]
+    style["marker"] = RESULT_MARKERS[index % len(RESULT_MARKERS)]
+    style["markersize"] = 4.5
+    style["markerfacecolor"] = "none"
+    if points > 0:
+        every = max(1, points // MARKERS_PER_CURVE)
+        style["markevery"] = (min(points - 1, (index * every) // max(count, 1)), every)
+    return style
 
 
 def thruster_color(index: int) -> str:

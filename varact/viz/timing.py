@@ -1,4 +1,4 @@
-"""The allocation-time figure: histogram per allocator, median and p99 marked."""
+"""The allocation-time figure: a step histogram per allocator, median and p99 marked."""
 
 from __future__ import annotations
 
@@ -8,10 +8,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from varact.sim.result import SimulationResult
 from varact.viz._common import as_results, default_title, result_labels
-from varact.viz.style import LABELS, result_color
+from varact.viz.style import LABELS, result_style
 
 __all__ = ["allocation_times_us", "plot_allocation_times"]
 
@@ -40,11 +41,12 @@ def plot_allocation_times(
     bins: int = 40,
     title: str | None = None,
 ) -> Figure:
-    """Histogram of the allocation wall time (``alloc_time``) per allocator, in microseconds.
+    """Step histogram of the allocation wall time (``alloc_time``) per allocator [µs].
 
-    The median (solid) and the 99th percentile (dotted) of each allocator are vertical
-    lines in its colour, with their values in the legend. The time axis is logarithmic when
-    the times span more than a factor of 20.
+    Each allocator is one unfilled step outline in its colour and line style, with its
+    median (a solid vertical line) and 99th percentile (dotted) in the same colour; the
+    legend has one entry per allocator holding both numbers. The time axis is logarithmic
+    (and says so) when the times span more than a factor of 20.
 
     Parameters
     ----------
@@ -80,21 +82,30 @@ def plot_allocation_times(
         if logarithmic:
             edges = np.geomspace(low, high * 1.0001, bins + 1)
             ax.set_xscale("log")
+            ax.set_xlabel(LABELS["alloc_time"] + " (log scale)")
         else:
             pad = 0.5 * (high - low) / bins if high > low else max(0.05 * low, 0.5)
             edges = np.linspace(low - pad, high + pad, bins + 1)
+        handles = []
         for index, values in enumerate(samples):
             if values.size == 0:
                 continue
-            color = result_color(index)
+            style = result_style(index, 0, len(items))
+            color = style["color"]
+            linestyle = style.get("linestyle", "-")
             median, p99 = np.percentile(values, [50.0, 99.0])
-            ax.hist(values, bins=edges, color=color, alpha=0.45, histtype="stepfilled",
-                    edgecolor=color, linewidth=1.0, label=labels[index], gid="histogram")
-            ax.axvline(median, color=color, linewidth=1.6, gid="median",
-                       label=f"{labels[index]} median {_format_us(median)} µs")
-            ax.axvline(p99, color=color, linewidth=1.6, linestyle=":", gid="p99",
-                       label=f"{labels[index]} p99 {_format_us(p99)} µs")
-        ax.legend(loc="upper right", fontsize=8)
+            label = (f"{labels[index]}: median {_format_us(median)} µs, "
+                     f"p99 {_format_us(p99)} µs")
+            _, _, patches = ax.hist(values, bins=edges, histtype="step", color=color,
+                                    linewidth=1.5, linestyle=linestyle)
+            for patch in patches:
+                patch.set_gid("histogram")
+            ax.axvline(median, color=color, linewidth=1.6, gid="median")
+            ax.axvline(p99, color=color, linewidth=1.6, linestyle=":", gid="p99")
+            handles.append(Line2D([], [], color=color, linestyle=linestyle, linewidth=1.5,
+                                  label=label))
+        ax.legend(handles=handles, loc="upper right", fontsize=8,
+                  title="solid: median, dotted: p99", title_fontsize=7)
     ax.grid(True, linewidth=0.4, alpha=0.5)
     if title is None:
         title = default_title(items)

@@ -14,13 +14,15 @@ from varact.sim.result import SimulationResult
 from varact.viz._common import (
     DEFAULT_EVENT_KINDS,
     as_results,
+    coincident_groups,
     collect_events,
     column,
     default_title,
     mark_events,
+    note_coincident,
     result_labels,
 )
-from varact.viz.style import LABELS, result_color
+from varact.viz.style import LABELS, result_style
 
 __all__ = ["plot_tracking"]
 
@@ -42,7 +44,9 @@ def plot_tracking(
     Parameters
     ----------
     results
-        One result or several (overlaid, one colour each, legend naming the allocator).
+        One result or several (overlaid, each with its own colour, line style and sparse
+        markers, legend naming the allocator; a note on an axes names the results whose
+        curves coincide there).
     axes
         Three axes to draw on, top to bottom (default: a new figure, shared time axis).
     event_kinds
@@ -64,20 +68,25 @@ def plot_tracking(
             raise ValidationError("axes", "three axes (y1, psi - delta, nu)", len(axes))
         fig = axes[0].figure
     labels = result_labels(items)
+    drawn: list[list[np.ndarray]] = [[], [], []]
     for index, result in enumerate(items):
-        color = result_color(index)
         t = column(result, "t")
+        style = result_style(index, t.size, len(items))
         psi_delta = _wrap(column(result, "psi") - column(result, "delta"))
         series = (column(result, "y1"), psi_delta, column(result, "nu"))
-        for ax, values in zip(axes, series, strict=True):
-            ax.plot(t, values, color=color, linewidth=1.3, label=labels[index])
+        for k, (ax, values) in enumerate(zip(axes, series, strict=True)):
+            ax.plot(t, values, linewidth=1.3, label=labels[index], **style)
+            drawn[k].append(values)
+    if len(items) > 1:
+        for ax, curves in zip(axes, drawn, strict=True):
+            note_coincident(ax, coincident_groups(curves, labels))
     axes[0].axhline(0.0, color="0.5", linewidth=0.6)
     axes[1].axhline(0.0, color="0.5", linewidth=0.6)
     for ax, key in zip(axes, ("y1", "psi_delta", "nu"), strict=True):
         ax.set_ylabel(LABELS[key])
         ax.grid(True, linewidth=0.4, alpha=0.5)
     axes[-1].set_xlabel(LABELS["t"])
-    mark_events(axes, collect_events(items, event_kinds), items[0].vehicle)
+    mark_events(axes, collect_events(items, event_kinds), items[0].vehicle, result=items[0])
     if len(items) > 1:
         axes[0].legend(loc="upper right", fontsize=8)
     if title is None:

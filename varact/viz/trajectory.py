@@ -10,13 +10,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from matplotlib.patches import Polygon
+from matplotlib.patches import Polygon, Rectangle
 from numpy.typing import ArrayLike, NDArray
 
 from varact.errors import ValidationError
 from varact.sim.result import SimulationResult
 from varact.viz._common import (
     as_results,
+    coincident_groups,
     column,
     default_title,
     efficiency_array,
@@ -24,7 +25,14 @@ from varact.viz._common import (
     result_labels,
     thrust_array,
 )
-from varact.viz.style import EVENT_STYLES, LABELS, LOST_COLOR, PATH_COLOR, result_color
+from varact.viz.style import (
+    EVENT_STYLES,
+    LABELS,
+    LOST_COLOR,
+    PATH_COLOR,
+    result_color,
+    result_style,
+)
 
 __all__ = [
     "auto_arrow_scale",
@@ -34,6 +42,7 @@ __all__ = [
     "hull_size",
     "plot_trajectory",
     "pose_thrust_ratios",
+    "travelled_fraction",
 ]
 
 #: below this fraction of the plot extent, the vehicle is drawn magnified
@@ -44,6 +53,8 @@ _MAGNIFIED_FRACTION = 0.04
 _SMALL_THRUST = 0.25
 #: longest magnified arrow, in hull half-lengths
 _LONGEST_ARROW = 3.0
+#: zoom on the tracks when they span less than this fraction of the whole extent
+_ZOOM_BELOW = 1.0 / 3.0
 
 
 def hull_size(vehicle: Any) -> float:
@@ -231,6 +242,32 @@ def _extent(results: Sequence[SimulationResult], paths: list[Any], samples: int)
     return float(max(np.ptp(x[finite]), np.ptp(y[finite])))
 
 
+def _bounds(results: Sequence[SimulationResult]) -> tuple[float, float, float, float] | None:
+    """``(x0, x1, y0, y1)`` of the finite positions of all tracks [m], ``None`` if none."""
+    xs = np.concatenate([column(result, "x") for result in results])
+    ys = np.concatenate([column(result, "y") for result in results])
+    finite = np.isfinite(xs) & np.isfinite(ys)
+    if not finite.any():
+        return None
+    return (float(xs[finite].min()), float(xs[finite].max()), float(ys[finite].min()),
+            float(ys[finite].max()))
+
+
+def travelled_fraction(results: Sequence[SimulationResult], paths: list[Any],
+                       samples: int = 400) -> float:
+    """Size of the tracks' bounding box over that of tracks and paths together (0 to 1).
+
+    1 when the vehicle travelled the whole path (or there is no path); small when a long
+    path dwarfs the part the run covered.
+    """
+    bounds = _bounds(results)
+    whole = _extent(results, paths, samples)
+    if bounds is None or whole <= 0:
+        return 1.0
+    size = max(bounds[1] - bounds[0], bounds[3] - bounds[2])
+    return float(min(1.0, size / whole))
+
+
 def plot_trajectory(
     results: SimulationResult | Sequence[SimulationResult],
     ax: Axes | None = None,
@@ -242,8 +279,15 @@ def plot_trajectory(
     arrow_scale: float | None = None,
     event_kinds: Sequence[str] = ("fault",),
     title: str | None = None,
+    zoom: bool | None = None,
+    inset: bool = True,
 ) -> Figure:
     """Plot the path, the vehicle's track(s), the vehicle at intervals, and the fault instants.
+
+    Overlaid tracks differ in colour, line style and sparse markers; when tracks coincide
+    a note says which. A long path of which the run covers a small part (the tracks span
+    less than a third of the path's extent) is zoomed on the travelled part, with the whole
+    path and the zoomed area in an inset.
 
     Parameters
     ----------
@@ -271,6 +315,11 @@ def plot_trajectory(
         Kinds of events marked on the tracks (at the position at the event's time).
     title
         Axes title (default: the label, with the allocator for a single result).
+    zoom
+        Zoom on the travelled part: ``True``, ``False``, or ``None`` (default) to zoom when
+        the tracks span less than a third of the whole extent.
+    inset
+        With a zoom, draw the whole path, the tracks and the zoomed area in an inset.
 
     Returns
     -------
@@ -286,11 +335,20 @@ def plot_trajectory(
     for result in items:
         if result.path is not None and all(result.path is not p for p in paths):
             paths.append(result.path)
+    fraction = travelled_fraction(items, paths, path_samples)
+    zoomed = fraction < _ZOOM_BELOW if zoom is None else bool(zoom)
+    zoomed = zoomed and _bounds(items) is not None
+    # a zoomed path is sampled densely enough to stay smooth in the travelled part
+    samples = path_samples if not zoomed else int(min(20 * path_samples, path_samples
+                                                       / max(fraction, 1e-3)))
     for index, path in enumerate(paths):
-        points = path.sample(path_samples)
+        points = path.sample(samples)
         ax.plot(points.x, points.y, color=PATH_COLOR, linestyle="--", linewidth=1.2,
                 label="path" if index == 0 else None, zorder=2, gid="path")
     extent = _extent(items, paths, path_samples)
+    if zoomed:
+        x0, x1, y0, y1 = _bounds(items)  # type: ignore[misc]
+        extent = max(x1 - x0, y1 - y0)
     scales = set()
     annotated: set[tuple[float, str]] = set()
     drawn = []
@@ -301,12 +359,16 @@ def plot_trajectory(
         ratios = [pose_thrust_ratios(thrust[indices], result.vehicle)
                   for result, (indices, thrust, _) in zip(items, drawn, strict=True) if indices]
         arrow_scale = auto_arrow_scale(np.concatenate(ratios) if ratios else [])
+    bounds = _bounds(items)
+    centre_x = 0.5 * (bounds[0] + bounds[1]) if bounds else 0.0
+    tracks = []
     for index, result in enumerate(items):
         color = result_color(index)
         t = column(result, "t")
         x, y, theta = column(result, "x"), column(result, "y"), column(result, "theta_m")
-        ax.plot(x, y, color=color, linewidth=1.6, label=labels[index], zorder=2.5,
-                gid="track")
+        ax.plot(x, y, linewidth=1.6, label=labels[index], zorder=2.5, gid="track",
+                **result_style(index, x.size, len(items)))
+        tracks.append(np.concatenate([x, y]))
         if x.size:
             ax.plot(x[0], y[0], marker="o", color=color, markersize=5, zorder=3, gid="start")
         vehicle = result.vehicle
@@ -331,10 +393,20 @@ def plot_trajectory(
             key = (round(event.time, 6), event.description)
             if key not in annotated:
                 annotated.add(key)
-                ax.annotate(f"{event_label(event, vehicle)} t={event.time:g} s", (px, py),
-                            xytext=(6, 6), textcoords="offset points", fontsize=8,
-                            color=marker_color, zorder=8)
+                # written towards the middle of the plot, so it is never cut at an edge
+                right = px > centre_x
+                ax.annotate(f"{event_label(event, vehicle, result)} t={event.time:g} s",
+                            (px, py), xytext=(-8 if right else 8, 6),
+                            textcoords="offset points", fontsize=8, color=marker_color,
+                            ha="right" if right else "left", zorder=8, gid="event-text",
+                            bbox={"boxstyle": "round,pad=0.15", "facecolor": "white",
+                                  "alpha": 0.7, "linewidth": 0})
     notes = []
+    if len(items) > 1:
+        groups = coincident_groups(tracks, labels)
+        if groups:
+            notes.append("; ".join(", ".join(g[:-1]) + f" and {g[-1]} coincide"
+                                   for g in groups))
     magnified = sorted(s for s in scales if s != 1.0)
     if magnified:
         notes.append("vehicle drawn " + ", ".join(f"x{s:g}" for s in magnified))
@@ -344,6 +416,14 @@ def plot_trajectory(
         ax.text(0.01, 0.01, "; ".join(notes), transform=ax.transAxes, fontsize=8,
                 color="0.3", ha="left", va="bottom", gid="scale-note")
     ax.set_aspect("equal", adjustable="datalim")
+    if zoomed and bounds is not None:
+        margin = 0.08 * max(extent, 1e-9) + 1.3 * max(scales, default=1.0) * max(
+            hull_size(r.vehicle) for r in items)
+        ax.set_xlim(bounds[0] - margin, bounds[1] + margin)
+        ax.set_ylim(bounds[2] - margin, bounds[3] + margin)
+        notes.append(f"zoomed on the travelled part ({100 * fraction:.0f} % of the extent)")
+        if inset:
+            _draw_inset(ax, items, paths, path_samples, bounds, margin)
     ax.set_xlabel(LABELS["x"])
     ax.set_ylabel(LABELS["y"])
     ax.grid(True, linewidth=0.4, alpha=0.5)
@@ -351,5 +431,27 @@ def plot_trajectory(
         title = default_title(items)
     if title:
         ax.set_title(title)
-    ax.legend(loc="best", fontsize=8)
+    # outside the axes: the legend never hides the tracks
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0.0)
     return fig
+
+
+def _draw_inset(ax: Axes, items: Sequence[SimulationResult], paths: list[Any], samples: int,
+                bounds: tuple[float, float, float, float], margin: float) -> Axes:
+    """The whole path, the tracks and the zoomed rectangle, beside the main axes."""
+    inset = ax.inset_axes((1.02, 0.0, 0.38, 0.38))
+    inset.set_gid("whole-path-inset")
+    for path in paths:
+        points = path.sample(samples)
+        inset.plot(points.x, points.y, color=PATH_COLOR, linestyle="--", linewidth=0.8)
+    for index, result in enumerate(items):
+        inset.plot(column(result, "x"), column(result, "y"), color=result_color(index),
+                   linewidth=1.0)
+    x0, x1, y0, y1 = bounds
+    inset.add_patch(Rectangle((x0 - margin, y0 - margin), x1 - x0 + 2 * margin,
+                              y1 - y0 + 2 * margin, fill=False, edgecolor="k",
+                              linewidth=0.8, gid="zoom-area"))
+    inset.set_aspect("equal", adjustable="datalim")
+    inset.set_title("whole path", fontsize=7)
+    inset.tick_params(labelsize=6)
+    return inset
