@@ -104,7 +104,9 @@ def test_vehicle_efficiency_combines_and_lists_events():
     events = efficiency.events()
     assert [(e.time, e.thruster) for e in events] == [(5.0, 2), (7.5, 1), (15.0, 2),
                                                        (20.0, 0)]
-    assert "thruster 0" in events[-1].description and events[-1].value == 0.0
+    assert events[-1].description.startswith("T1: ") and events[-1].value == 0.0
+    named = efficiency.events(["bow", "stern", "port"])
+    assert named[-1].description.startswith("bow: ")
     assert not efficiency.depends_on_state
 
 

@@ -10,7 +10,7 @@ from collections.abc import Iterable, Sequence
 from importlib import resources
 from pathlib import Path
 
-from varact.errors import ScenarioError, ValidationError, VaractError
+from varact.errors import Described, ScenarioError, ValidationError, VaractError
 from varact.sim import SimulationResult, load_scenario, metrics_table
 from varact.sim.output import write_csv, write_json, write_text
 from varact.sim.scenario import Scenario
@@ -120,7 +120,8 @@ def parse_allocators(items: str | Sequence[str]) -> list[str]:
             name = part.strip()
             if not name:
                 raise ValidationError("--allocators", "allocator names separated by commas "
-                                      "(e.g. qp,hqp)", ",".join(pieces) or "''",
+                                      "or spaces (e.g. qp,hqp)",
+                                      Described(f"an empty name in {' '.join(pieces)!r}"),
                                       "Leave the option out for the default allocators.")
             if name in names:
                 raise ValidationError("--allocators", "each allocator once", name)

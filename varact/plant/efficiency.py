@@ -43,7 +43,7 @@ class EfficiencyEvent:
     kind
         ``"step"``, ``"ramp-start"``, ``"ramp-end"`` or ``"custom"``.
     description
-        Human-readable text, e.g. ``"thruster 0: d 1 -> 0"``.
+        Human-readable text, e.g. ``"T1: d 1 -> 0"``.
     value
         The efficiency after the event, when known.
     """
@@ -318,14 +318,19 @@ class VehicleEfficiency:
             return self._constant_value.copy()
         return np.array([schedule(t, state) for schedule in self.schedules])
 
-    def events(self) -> list[EfficiencyEvent]:
-        """All events of all thrusters, sorted by time, with thruster indices filled in."""
+    def events(self, names: Sequence[str] | None = None) -> list[EfficiencyEvent]:
+        """All events of all thrusters, sorted by time, with thruster indices filled in.
+
+        The description starts with the thruster's name: ``names[i]`` when given (a
+        vehicle's ``thruster_names``), else ``T1`` ... ``Tn``.
+        """
         found = []
         for index, schedule in enumerate(self.schedules):
+            name = names[index] if names is not None and index < len(names) \
+                else f"T{index + 1}"
             for event in schedule.events():
                 found.append(EfficiencyEvent(event.time, index, event.kind,
-                                             f"thruster {index}: {event.description}",
-                                             event.value))
+                                             f"{name}: {event.description}", event.value))
         return sorted(found, key=lambda event: (event.time, event.thruster))
 
     def with_schedule(self, index: int, schedule: ScheduleLike) -> VehicleEfficiency:

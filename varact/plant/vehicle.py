@@ -76,8 +76,8 @@ class Vehicle:
 
     @property
     def thruster_names(self) -> list[str]:
-        """Thruster labels (their ``name`` or ``"T<i>"``)."""
-        return [t.name or f"T{i}" for i, t in enumerate(self.thrusters)]
+        """Thruster labels: their ``name``, else ``"T1"`` ... ``"Tn"`` (1-based, as in figures)."""
+        return [t.name or f"T{i + 1}" for i, t in enumerate(self.thrusters)]
 
     def with_efficiency(self, efficiency: VehicleEfficiency | dict | Sequence) -> Vehicle:
         """Return the same vehicle with another efficiency schedule."""

@@ -210,7 +210,7 @@ def simulate(
     events: list[SimEvent] = [
         SimEvent(e.time, "fault", e.description,
                  {"thruster": e.thruster, "type": e.kind, "value": e.value})
-        for e in vehicle.efficiency.events() if 0.0 <= e.time <= duration
+        for e in vehicle.efficiency.events(vehicle.thruster_names) if 0.0 <= e.time <= duration
     ]
     recorder = _Recorder(steps, vehicle)
     lower, upper = vehicle.lower, vehicle.upper

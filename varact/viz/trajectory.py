@@ -412,10 +412,6 @@ def plot_trajectory(
         notes.append("vehicle drawn " + ", ".join(f"x{s:g}" for s in magnified))
     if arrow_scale != 1.0 and any(indices for indices, _, _ in drawn):
         notes.append(f"thrust arrows x{arrow_scale:g}")
-    if notes:
-        ax.text(0.01, 0.01, "; ".join(notes), transform=ax.transAxes, fontsize=8,
-                color="0.3", ha="left", va="bottom", gid="scale-note")
-    ax.set_aspect("equal", adjustable="datalim")
     if zoomed and bounds is not None:
         margin = 0.08 * max(extent, 1e-9) + 1.3 * max(scales, default=1.0) * max(
             hull_size(r.vehicle) for r in items)
@@ -424,6 +420,10 @@ def plot_trajectory(
         notes.append(f"zoomed on the travelled part ({100 * fraction:.0f} % of the extent)")
         if inset:
             _draw_inset(ax, items, paths, path_samples, bounds, margin)
+    if notes:
+        ax.text(0.01, 0.01, "\n".join(notes), transform=ax.transAxes, fontsize=8,
+                color="0.3", ha="left", va="bottom", gid="scale-note")
+    ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(LABELS["x"])
     ax.set_ylabel(LABELS["y"])
     ax.grid(True, linewidth=0.4, alpha=0.5)
