@@ -1,5 +1,7 @@
 """Closed-loop simulation, scenarios, metrics and reports.
 
+Examples
+--------
 >>> from varact.plant import crab3
 >>> from varact.guidance import Circle
 >>> from varact.sim import simulate
