@@ -88,7 +88,8 @@ def plot_tracking(
     axes[-1].set_xlabel(LABELS["t"])
     mark_events(axes, collect_events(items, event_kinds), items[0].vehicle, result=items[0])
     if len(items) > 1:
-        axes[0].legend(loc="upper right", fontsize=8)
+        axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+                       borderaxespad=0.0)  # outside: never over the curves
     if title is None:
         title = default_title(items)
     if title:

@@ -436,10 +436,32 @@ def plot_trajectory(
     return fig
 
 
+#: side of the whole-path inset, as a fraction of the main axes
+_INSET_SIZE = 0.3
+
+
+def _emptiest_corner(ax: Axes, items: Sequence[SimulationResult],
+                     size: float) -> tuple[float, float, float, float]:
+    """Bounds (axes fraction) of the corner square of ``size`` holding the fewest track points."""
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    fx = np.concatenate([(column(r, "x") - x0) / (x1 - x0) for r in items])
+    fy = np.concatenate([(column(r, "y") - y0) / (y1 - y0) for r in items])
+    corners = [(1 - size - 0.01, 1 - size - 0.01), (0.01, 1 - size - 0.01),
+               (1 - size - 0.01, 0.06), (0.01, 0.06)]
+
+    def inside(corner: tuple[float, float]) -> int:
+        cx, cy = corner
+        return int(np.count_nonzero((fx >= cx) & (fx <= cx + size) & (fy >= cy)
+                                    & (fy <= cy + size)))
+
+    cx, cy = min(corners, key=inside)
+    return (cx, cy, size, size)
+
+
 def _draw_inset(ax: Axes, items: Sequence[SimulationResult], paths: list[Any], samples: int,
                 bounds: tuple[float, float, float, float], margin: float) -> Axes:
-    """The whole path, the tracks and the zoomed rectangle, beside the main axes."""
-    inset = ax.inset_axes((1.02, 0.0, 0.38, 0.38))
+    """The whole path, the tracks and the zoomed rectangle, in the emptiest corner of ``ax``."""
+    inset = ax.inset_axes(_emptiest_corner(ax, items, _INSET_SIZE))
     inset.set_gid("whole-path-inset")
     for path in paths:
         points = path.sample(samples)
