@@ -150,3 +150,9 @@ def test_demo_help_tells_the_whole_story(capsys):
     out = capsys.readouterr().out
     for words in ("T1", "pinv-zeta", "hqp", "comparison.png", "varact-demo"):
         assert words in out
+
+
+def test_a_scenario_swallowed_by_the_allocator_list_is_explained(capsys):
+    status, err = _exit(["compare", "--allocators", "qp", "hqp", "crab3-loss"], capsys)
+    assert status == 2
+    assert "'crab3-loss' is a scenario" in err

@@ -142,7 +142,12 @@ class AllocatorList(argparse.Action):
         try:
             setattr(namespace, self.dest, parse_allocators(values))
         except ValidationError as error:
-            parser.error(str(error))
+            message = str(error)
+            scenarios = [v for v in values if v.endswith(".toml") or v in all_scenario_names()]
+            if scenarios:
+                message += (f" ({scenarios[0]!r} is a scenario: give it before --allocators, "
+                            "or separate the allocator names with commas)")
+            parser.error(message)
 
 
 def add_allocators_argument(parser: argparse.ArgumentParser,
