@@ -66,7 +66,7 @@ def check_common_options(args: argparse.Namespace) -> None:
 
         known = allocation.available()
         if allocator not in known:
-            raise ValidationError("--allocator", "a registered allocator ("
+            raise ValidationError("--allocator", "one of the known allocators ("
                                   + ", ".join(known) + ")", allocator,
                                   did_you_mean(allocator, known).strip() or None)
 

@@ -21,7 +21,8 @@ def varact(*args, cwd):
 def test_examples_folder_holds_the_bundled_scenarios():
     examples = Path(__file__).parents[2] / "examples"
     assert len(list(examples.glob("*.toml"))) >= 7
-    assert {p.stem for p in examples.glob("*.toml")} == set(EXAMPLES)
+    # the documented template of every key ships beside the examples but is not a scenario
+    assert {p.stem for p in examples.glob("*.toml")} == set(EXAMPLES) | {"schema"}
 
 
 @pytest.mark.parametrize("name", EXAMPLES)

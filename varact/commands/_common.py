@@ -129,7 +129,7 @@ def parse_allocators(items: str | Sequence[str]) -> list[str]:
     known = allocation.available()
     for name in names:
         if name not in known:
-            raise ValidationError("--allocators", "registered allocator names ("
+            raise ValidationError("--allocators", "names of known allocators ("
                                   + ", ".join(known) + ")", name,
                                   did_you_mean(name, known).strip() or None)
     return names
