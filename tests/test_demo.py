@@ -16,8 +16,8 @@ def test_demo_tells_its_story_in_a_few_lines_and_writes_its_files(tmp_path, caps
     for line in printed:
         words = line.split()
         if words and words[0] in DEMO_ALLOCATORS:
-            # name, |y1| max "m", heading error max "rad", commands beyond the limits
-            rows[words[0]] = (float(words[1]), float(words[3]), int(words[5]))
+            # name, |y1| max [mm], heading error max [rad], commands beyond the limits
+            rows[words[0]] = (1e-3 * float(words[1]), float(words[2]), int(words[3]))
     assert set(rows) == set(DEMO_ALLOCATORS)
     # after the fault the reference pseudo-inverse loses the path (metres) and asks for
     # forces beyond the limits; the QPs hold the path to a millimetre within the limits,

@@ -37,6 +37,7 @@ HEADING = math.pi / 4  # rad, held by the orientation task
 FAULT_TIME = 20.0  # s
 EFFICIENCY_AFTER = 0.5  # T1's efficiency after the fault
 DURATION = 45.0  # s
+CONTROL_RATE = 50.0  # Hz, as the library's crab3 scenarios
 LABEL = "demo: crab3 on a 5 m circle, T1 weakens to 50 % at 20 s"
 
 
@@ -74,7 +75,8 @@ def demo_results(duration: float = DURATION, allocators: Sequence[str] = DEMO_AL
         follower = PathFollower(Circle((0.0, 0.0), RADIUS), vehicle.dynamics, speed=SPEED,
                                 orientation=FixedHeading(HEADING))
         results.append(simulate(vehicle, None, follower, name, initial_state=[
-            -4.0, -RADIUS - 2.0, 0.0, 0.5, 0.0, 0.0], duration=duration, label=LABEL))
+            -4.0, -RADIUS - 2.0, 0.0, 0.5, 0.0, 0.0], duration=duration,
+            control_rate=CONTROL_RATE, label=LABEL))
     return results
 
 
@@ -110,14 +112,14 @@ def headline(results) -> list[str]:
         f"{SPEED:g} m/s holding a {math.degrees(HEADING):g}° heading;",
         f"at t = {FAULT_TIME:g} s thruster T1 drops to {EFFICIENCY_AFTER:.0%}: path and "
         "heading can no longer both be held.",
-        f"after the fault   {'max |y1|':>10s}  {'max heading error':>17s}  "
+        f"after the fault  {'max |y1| [mm]':>14s}  {'max heading error [rad]':>23s}  "
         "commands beyond the limits",
     ]
     for result in results:
         numbers = after_fault(result)
-        lines.append(f"  {result.allocator:14s}  {numbers['y1_max']:8.4f} m  "
-                     f"{numbers['heading_error_max']:13.2f} rad  "
-                     f"{numbers['limit_violations']:>8d}")
+        lines.append(f"  {result.allocator:14s} {1e3 * numbers['y1_max']:14.2f}  "
+                     f"{numbers['heading_error_max']:23.2f}  "
+                     f"{numbers['limit_violations']:>10d}")
     return lines
 
 
