@@ -54,6 +54,9 @@ def test_identical_tracks_differ_in_style_and_are_noted(synth):
     assert tracks[0].get_marker() != tracks[1].get_marker()
     notes = " ".join(t.get_text() for t in ax.texts)
     assert "pinv-zeta and pinv-clip coincide" in notes
+    # the coinciding run's vehicle is drawn once, not twice on top of itself
+    ax = plot_trajectory(_twins(synth), poses=3).axes[0]
+    assert len([p for p in ax.patches if p.get_gid() == "hull"]) == 3
 
 
 def test_different_tracks_are_not_called_coincident(synth):

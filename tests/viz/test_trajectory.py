@@ -146,6 +146,7 @@ def test_fault_marked_on_the_track_at_the_event_time(result, synth):
 
 
 def test_overlay_distinct_colours_and_legend_names_allocators(results):
+    results[1].timeseries["x"] += 0.5  # distinct tracks (coinciding ones share the drawings)
     ax = plot_trajectory(results, poses=2).axes[0]
     tracks = [line for line in ax.lines if line.get_gid() == "track"]
     assert len(tracks) == 2

@@ -361,21 +361,23 @@ def plot_trajectory(
         arrow_scale = auto_arrow_scale(np.concatenate(ratios) if ratios else [])
     bounds = _bounds(items)
     centre_x = 0.5 * (bounds[0] + bounds[1]) if bounds else 0.0
-    tracks = []
+    tracks = [np.concatenate([column(r, "x"), column(r, "y")]) for r in items]
+    groups = coincident_groups(tracks, labels) if len(items) > 1 else []
+    # a result whose track coincides with an earlier one gets no vehicle drawings of its own
+    repeated = {label for group in groups for label in group[1:]}
     for index, result in enumerate(items):
         color = result_color(index)
         t = column(result, "t")
         x, y, theta = column(result, "x"), column(result, "y"), column(result, "theta_m")
         ax.plot(x, y, linewidth=1.6, label=labels[index], zorder=2.5, gid="track",
                 **result_style(index, x.size, len(items)))
-        tracks.append(np.concatenate([x, y]))
         if x.size:
             ax.plot(x[0], y[0], marker="o", color=color, markersize=5, zorder=3, gid="start")
         vehicle = result.vehicle
         scale = body_scale if body_scale is not None else body_scale_for(vehicle, extent)
         scales.add(round(scale, 3))
         indices, thrust, eff = drawn[index]
-        for k in indices:
+        for k in ([] if labels[index] in repeated else indices):
             if not (np.isfinite(x[k]) and np.isfinite(y[k]) and np.isfinite(theta[k])):
                 continue
             draw_vehicle(ax, vehicle, (x[k], y[k], theta[k]), thrust[k], eff[k], color, scale,
@@ -402,11 +404,9 @@ def plot_trajectory(
                             bbox={"boxstyle": "round,pad=0.15", "facecolor": "white",
                                   "alpha": 0.7, "linewidth": 0})
     notes = []
-    if len(items) > 1:
-        groups = coincident_groups(tracks, labels)
-        if groups:
-            notes.append("; ".join(", ".join(g[:-1]) + f" and {g[-1]} coincide"
-                                   for g in groups))
+    if groups:
+        notes.append("; ".join(", ".join(g[:-1]) + f" and {g[-1]} coincide"
+                               for g in groups) + " (vehicle drawn once)")
     magnified = sorted(s for s in scales if s != 1.0)
     if magnified:
         notes.append("vehicle drawn " + ", ".join(f"x{s:g}" for s in magnified))
