@@ -149,8 +149,9 @@ def plot_forces(
                            **{key: value for key, value in result_style(k, 0, len(items))
                               .items() if key != "markevery"})
                     for k, label in enumerate(labels)]
-    axes[0].legend(handles=handles, loc="upper right", fontsize=7,
-                   ncol=min(len(handles), 5))
+    # outside the axes, so the legend never hides a force
+    axes[0].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
+                   borderaxespad=0.0)
     if title is None:
         title = default_title(items)
     if title:
