@@ -198,7 +198,7 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
     events: list[SimEvent] = [
         SimEvent(e.time, "fault", e.description,
                  {"thruster": e.thruster, "type": e.kind, "value": e.value})
-        for e in vehicle.efficiency.events() if 0.0 <= e.time <= duration
+        for e in vehicle.efficiency.events(vehicle.thruster_names) if 0.0 <= e.time <= duration
     ]
     recorder = _Recorder(steps, vehicle)
     previous_thrust = np.zeros(vehicle.n_thrusters)
