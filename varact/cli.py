@@ -20,6 +20,7 @@ COMMANDS: dict[str, str] = {
     "list": "varact.commands.listing",
     "demo": "varact.commands.demo",
     "bench": "varact.bench",
+    "sweep": "varact.commands.sweep",
 }
 
 

@@ -1,0 +1,180 @@
+"""Run a function over many items and hand back each result as soon as it is done.
+
+Three executors, one interface (:func:`run_unordered`): serially in this process, in local
+worker processes, or on a Dask cluster (an existing one at a scheduler address, or a
+``LocalCluster`` started for the campaign). Results arrive in completion order as
+``(position, result, failure)``; ``failure`` is text when the *infrastructure* lost the item
+(the function itself is expected to record its own errors in its result).
+
+Lost workers:
+
+- local processes: when a worker process dies, the pool breaks; the items not finished are
+  submitted again to a new pool, once; those lost a second time come back as failures.
+- Dask: the scheduler re-runs the tasks of a worker that dies on another worker (up to
+  ``distributed.scheduler.allowed-failures`` times, then the task fails with
+  ``KilledWorker``, which comes back as a failure).
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, TypeVar
+
+from varact.errors import ValidationError
+
+__all__ = ["EXECUTORS", "check_executor", "dask_client", "run_unordered"]
+
+_T = TypeVar("_T")
+
+#: the executors :func:`run_unordered` can use
+EXECUTORS = ("serial", "processes", "dask")
+
+#: how many times the local pool is rebuilt after a worker process died
+POOL_RETRIES = 1
+
+
+def _positive_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValidationError(name, "a positive integer", value)
+    return value
+
+
+def check_executor(workers: int = 1, scheduler: Any = None,
+                   local_cluster: int | None = None) -> str:
+    """Which executor the options select; raise naming the option on a bad combination."""
+    _positive_int("workers", workers)
+    if local_cluster is not None:
+        _positive_int("local_cluster", local_cluster)
+    if scheduler is not None and local_cluster is not None:
+        raise ValidationError("scheduler", "either a scheduler address or a local cluster, "
+                              "not both", scheduler)
+    if (scheduler is not None or local_cluster is not None) and workers != 1:
+        raise ValidationError("workers", "1 with a Dask cluster (it has its own workers)",
+                              workers)
+    if scheduler is not None and not (hasattr(scheduler, "submit")
+                                      or isinstance(scheduler, str) and scheduler):
+        raise ValidationError("scheduler", "a Dask scheduler address (e.g. "
+                              "'tcp://127.0.0.1:8786') or a dask.distributed.Client", scheduler)
+    if scheduler is not None or local_cluster is not None:
+        return "dask"
+    return "processes" if workers > 1 else "serial"
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: Any = None, local_cluster: int | None = None) -> Iterator[Any]:
+    """A Dask client for ``scheduler`` (a Client, or an address), or for a new cluster.
+
+    With ``local_cluster``, a ``LocalCluster`` of that many single-threaded worker processes
+    is started, and closed on exit.
+    """
+    if scheduler is not None and hasattr(scheduler, "submit"):
+        yield scheduler
+        return
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError as error:
+        raise ImportError("running on a Dask cluster needs dask.distributed, which is not "
+                          "installed: pip install 'varact[dask]'") from error
+    if scheduler is not None:
+        with Client(scheduler) as client:
+            yield client
+        return
+    with LocalCluster(n_workers=local_cluster, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        yield client
+
+
+def _serial(function: Callable[[_T], Any], items: Sequence[_T]
+            ) -> Iterator[tuple[int, Any, str | None]]:
+    for position, item in enumerate(items):
+        yield position, function(item), None
+
+
+def _processes(function: Callable[[_T], Any], items: Sequence[_T], workers: int
+               ) -> Iterator[tuple[int, Any, str | None]]:
+    pending = dict(enumerate(items))
+    for _ in range(1 + POOL_RETRIES):
+        with ProcessPoolExecutor(max_workers=min(workers, len(pending))) as pool:
+            futures = {pool.submit(function, item): position
+                       for position, item in pending.items()}
+            try:
+                while futures:
+                    done, _ = wait(futures, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        position = futures.pop(future)
+                        try:
+                            result = future.result()
+                        except BrokenProcessPool:
+                            continue  # stays pending: retried in a new pool
+                        except Exception as error:  # noqa: BLE001 - e.g. unpicklable result
+                            pending.pop(position)
+                            yield position, None, f"{type(error).__name__}: {error}"
+                            continue
+                        pending.pop(position)
+                        yield position, result, None
+            finally:
+                for future in futures:
+                    future.cancel()
+        if not pending:
+            return
+    for position in list(pending):
+        yield position, None, "the worker process running it died (twice)"
+
+
+def _dask(function: Callable[[_T], Any], items: Sequence[_T], client: Any
+          ) -> Iterator[tuple[int, Any, str | None]]:
+    from dask.distributed import as_completed
+
+    futures = client.map(function, list(items), pure=False)
+    positions = {future.key: position for position, future in enumerate(futures)}
+    remaining = set(futures)
+    try:
+        for future in as_completed(futures):
+            remaining.discard(future)
+            position = positions[future.key]
+            if future.status == "error":
+                error = future.exception()
+                yield position, None, f"{type(error).__name__}: {error}"
+            else:
+                yield position, future.result(), None
+            future.release()
+    finally:
+        if remaining:
+            client.cancel(list(remaining))
+
+
+def run_unordered(function: Callable[[_T], Any], items: Sequence[_T], *, workers: int = 1,
+                  scheduler: Any = None, local_cluster: int | None = None
+                  ) -> Iterator[tuple[int, Any, str | None]]:
+    """Apply a picklable top-level ``function`` to ``items``; yield results as they finish.
+
+    Parameters
+    ----------
+    function, items
+        What to run.
+    workers
+        Local worker processes (1: serially, in this process).
+    scheduler
+        Dask scheduler address (``"tcp://host:8786"``) or a connected ``Client``.
+    local_cluster
+        Start a Dask ``LocalCluster`` of this many worker processes instead.
+
+    Yields
+    ------
+    tuple
+        ``(position in items, result or None, failure text or None)``.
+    """
+    executor = check_executor(workers, scheduler, local_cluster)
+    items = list(items)
+    if not items:
+        return
+    if executor == "serial":
+        yield from _serial(function, items)
+    elif executor == "processes":
+        yield from _processes(function, items, workers)
+    else:
+        with dask_client(scheduler, local_cluster) as client:
+            yield from _dask(function, items, client)
