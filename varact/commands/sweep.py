@@ -76,7 +76,11 @@ def run(args: argparse.Namespace) -> int:
     """Load, resolve, run what is missing, report, draw."""
     from varact.sim.progress import RunProgress
     from varact.sim.sweep import load_sweep, resolve_runs, summarise
-    from varact.sim.sweep_runner import run_sweep
+
+    try:
+        from varact.sim.sweep_runner import run_sweep
+    except ImportError as error:
+        return fail(str(error))
 
     sweep = load_sweep(_sweep_file(args.file))
     if args.dry_run:

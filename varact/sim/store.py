@@ -26,10 +26,15 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from varact.errors import ValidationError
+
+try:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+except ImportError as error:  # pragma: no cover - pyarrow is in the sweep and test extras
+    raise ImportError("the sweep result store needs pyarrow, which is not installed: "
+                      "pip install 'varact[sweep]'") from error
 from varact.sim.output import atomic_write
 
 __all__ = ["STATUSES", "ResultStore", "column_type", "load_store", "store_schema"]
