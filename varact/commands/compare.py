@@ -50,11 +50,23 @@ def _run_all(args: argparse.Namespace) -> int:
 
     if args.scenario:
         return fail("give either a scenario or --all, not both")
+    from varact.sim.progress import RunProgress
+
+    bars: list[RunProgress] = []
+
+    def progress(total: int):
+        bars.append(RunProgress(total, "compare --all"))
+        return lambda run: bars[-1](run.ok)
+
     try:
         campaign = run_library(None, _names(args), duration=args.duration,
-                               workers=args.workers, scheduler=args.scheduler)
+                               workers=args.workers, scheduler=args.scheduler,
+                               progress=progress)
     except ImportError as error:
         return fail(str(error))
+    finally:
+        for bar in bars:
+            bar.close()
     out = args.out or Path("varact-runs") / "library"
     written = write_summary(campaign, out, figures=not args.no_figures)
     print(summary_markdown(summary_frame(campaign)))

@@ -257,13 +257,22 @@ def _check_workers(workers: int) -> int:
     return workers
 
 
+def _notify(results: Iterable[_R], on_result: Callable[[_R], None] | None) -> Iterable[_R]:
+    for result in results:
+        if on_result is not None:
+            on_result(result)
+        yield result
+
+
 def parallel_map(function: Callable[[_T], _R], items: Sequence[_T], *, workers: int = 1,
-                 scheduler: Any = None) -> list[_R]:
+                 scheduler: Any = None, on_result: Callable[[_R], None] | None = None
+                 ) -> list[_R]:
     """Apply a picklable top-level ``function`` to ``items``, keeping their order.
 
     Serially when ``workers == 1`` and no ``scheduler``; in ``workers`` local processes;
     or on the Dask cluster at ``scheduler`` (an address such as ``"tcp://host:8786"``, or a
-    connected ``dask.distributed.Client``).
+    connected ``dask.distributed.Client``). ``on_result(result)`` is called as each result
+    comes back (for progress reporting).
     """
     workers = _check_workers(workers)
     items = list(items)
@@ -271,11 +280,11 @@ def parallel_map(function: Callable[[_T], _R], items: Sequence[_T], *, workers: 
         if workers != 1:
             raise ValidationError("workers", "1 when a Dask scheduler is given (the cluster "
                                   "has its own workers)", workers)
-        return _dask_map(function, items, scheduler)
+        return list(_notify(_dask_map(function, items, scheduler), on_result))
     if workers == 1 or len(items) <= 1:
-        return [function(item) for item in items]
+        return list(_notify(map(function, items), on_result))
     with ProcessPoolExecutor(max_workers=min(workers, len(items))) as pool:
-        return list(pool.map(function, items))
+        return list(_notify(pool.map(function, items), on_result))
 
 
 def _dask_map(function: Callable[[_T], _R], items: list[_T], scheduler: Any) -> list[_R]:
@@ -296,10 +305,11 @@ def _dask_map(function: Callable[[_T], _R], items: list[_T], scheduler: Any) -> 
         return list(client.gather(futures))
 
 
-def run_specs(specs: Iterable[RunSpec], *, workers: int = 1,
-              scheduler: Any = None) -> list[CampaignRun]:
-    """Execute specs (see :func:`parallel_map` for ``workers`` and ``scheduler``)."""
-    return parallel_map(execute, list(specs), workers=workers, scheduler=scheduler)
+def run_specs(specs: Iterable[RunSpec], *, workers: int = 1, scheduler: Any = None,
+              on_result: Callable[[CampaignRun], None] | None = None) -> list[CampaignRun]:
+    """Execute specs (see :func:`parallel_map` for ``workers``, ``scheduler``, ``on_result``)."""
+    return parallel_map(execute, list(specs), workers=workers, scheduler=scheduler,
+                        on_result=on_result)
 
 
 def run_library(
@@ -309,6 +319,7 @@ def run_library(
     duration: float | None = None,
     workers: int = 1,
     scheduler: Any = None,
+    progress: Callable[[int], Callable[[CampaignRun], None]] | None = None,
 ) -> Campaign:
     """Run scenarios (default: the whole library) with allocators and collect the results.
 
@@ -321,6 +332,8 @@ def run_library(
     scheduler
         Dask scheduler address (or a ``dask.distributed.Client``): run on that cluster
         instead (its workers need varact installed). Requires ``varact[dask]``.
+    progress
+        ``progress(number of runs)`` returns a callback called with each finished run.
 
     Returns
     -------
@@ -329,7 +342,8 @@ def run_library(
     """
     _check_workers(workers)
     specs = make_specs(scenarios, allocators, duration)
-    runs = run_specs(specs, workers=workers, scheduler=scheduler)
+    runs = run_specs(specs, workers=workers, scheduler=scheduler,
+                     on_result=progress(len(specs)) if progress is not None else None)
     descriptions = {}
     for spec in specs:
         if spec.scenario not in descriptions:
