@@ -114,8 +114,10 @@ def run(args: argparse.Namespace) -> int:
     _report(outcome)
     written = [outcome.store]
     if not args.no_figures and (outcome.frame["status"] == "ok").any():
+        from varact.sim.sweep import parameter_names
         from varact.viz.sweep import save_sweep_figures
 
-        written += save_sweep_figures(outcome.frame, sweep, out)
+        written += save_sweep_figures(outcome.frame, out, parameter_names(sweep),
+                                      sweep.metrics)
     print(f"wrote {len(written)} files to {out}")
     return 1 if outcome.frame["status"].ne("ok").any() else 0
