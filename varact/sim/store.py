@@ -99,7 +99,7 @@ class ResultStore:
         Naming ``store`` when the existing file has other columns (another sweep's store).
     """
 
-    def __init__(self, path: str | os.PathLike, schema: pa.Schema, patience: float = 20.0):
+    def __init__(self, path: str | os.PathLike, schema: pa.Schema, patience: float = 50.0):
         self.path = Path(path)
         self.schema = schema
         self.patience = float(patience)

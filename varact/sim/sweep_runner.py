@@ -101,7 +101,7 @@ def run_sweep(
     progress: Callable[[int], ProgressCallback] | None = None,
     retry_failed: bool = False,
     fresh: bool = False,
-    patience: float = 20.0,
+    patience: float = 50.0,
 ) -> SweepOutcome:
     """Resolve and check every run of ``sweep``, then run those not in ``store`` yet.
 
