@@ -41,3 +41,37 @@ def test_dry_run_lists_checked_runs_and_a_bad_key_exits_2(write_sweep, texts, tm
     assert "crab3-fault-time" in capsys.readouterr().err
     assert main(["sweep", str(write_sweep()), "--workers", "2", "--local-cluster", "2"]) == 2
     assert "workers" in capsys.readouterr().err
+
+
+def test_a_terminated_campaign_keeps_its_finished_runs_and_finishes_on_the_next_call(
+        write_sweep, texts, tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import pyarrow.parquet as pq
+
+    # 8 runs of 12 s at 20 Hz (~0.2 s each): SIGTERM (a batch system's pre-emption) after two
+    path = write_sweep(texts["grid"], texts["scenario"].replace("duration = 4.0",
+                                                                "duration = 12.0"))
+    out = tmp_path / "out"
+    store = out / "runs.parquet"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    process = subprocess.Popen([sys.executable, "-m", "varact.cli", "sweep", str(path), "--out",
+                                str(out), "--no-figures", "--no-progress"], env=env,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and process.poll() is None:
+        if store.exists() and pq.read_metadata(store).num_rows >= 2:
+            break
+        time.sleep(0.05)
+    process.send_signal(signal.SIGTERM)
+    stdout, _ = process.communicate(timeout=120)
+    kept = load_store(store)
+    assert process.returncode == 130, stdout
+    assert "interrupted" in stdout
+    assert 2 <= len(kept) < 8 and set(kept["status"]) == {"ok"}
+    assert main(["sweep", str(path), "--out", str(out), "--no-figures", "--no-progress"]) == 0
+    assert sorted(load_store(store)["run"]) == list(range(8))
