@@ -68,6 +68,8 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=200)
     parser.add_argument("--duration", type=float, default=2.0)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="trials per executor, interleaved; the best is reported")
     parser.add_argument("--output", type=Path, help="also write the table (markdown) here")
     args = parser.parse_args()
     from dask.distributed import Client, LocalCluster
@@ -75,11 +77,10 @@ def main() -> None:
     sweep = make_sweep(args.runs, args.duration)
     load_before = os.getloadavg()
     rows = {}
+    names = ["serial", f"{args.workers} local processes",
+             f"Dask LocalCluster, {args.workers} workers"]
     with tempfile.TemporaryDirectory() as folder:
         base = Path(folder)
-        rows["serial"] = timed(sweep, base / "serial.parquet")
-        rows[f"{args.workers} local processes"] = timed(sweep, base / "processes.parquet",
-                                                        workers=args.workers)
         started = time.perf_counter()
         with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
                           dashboard_address=None) as cluster, Client(cluster) as client:
@@ -88,17 +89,21 @@ def main() -> None:
             timed(make_sweep(2 * args.workers, 0.1), base / "warm-up.parquet",
                   scheduler=client)
             warm_up = time.perf_counter() - started
-            rows[f"Dask LocalCluster, {args.workers} workers"] = timed(
-                sweep, base / "dask.parquet", scheduler=client)
+            for trial in range(args.repeat):  # interleaved, best of the trials
+                options = [{}, {"workers": args.workers}, {"scheduler": client}]
+                for index, (name, executor) in enumerate(zip(names, options, strict=True)):
+                    row = timed(sweep, base / f"{trial}-{index}.parquet", **executor)
+                    if name not in rows or row["elapsed"] < rows[name]["elapsed"]:
+                        rows[name] = row
         frames = [row["frame"] for row in rows.values()]
         assert all(same_numbers(frames[0], frame) for frame in frames[1:])
-        assert len(load_store(base / "dask.parquet")) == args.runs
+        assert all(len(load_store(p)) == args.runs for p in base.glob("*-2.parquet"))
     load_after = os.getloadavg()
-    serial = rows["serial"]["elapsed"]
-    processes = rows[f"{args.workers} local processes"]["elapsed"]
+    serial = rows[names[0]]["elapsed"]
+    processes = rows[names[1]]["elapsed"]
     lines = [
         f"# Sweep throughput: {args.runs} runs of {args.duration:g} s (crab3, circle, qp, "
-        "50 Hz)",
+        f"50 Hz), best of {args.repeat}",
         "",
         f"Machine: {os.cpu_count()} CPUs; load average before {load_before[0]:.1f}, after "
         f"{load_after[0]:.1f} (other work on the machine slows every row).",
