@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from varact.sim.campaign import TIMING_METRICS
+from varact.sim.executors import dask_client
 from varact.sim.output import write_text
 from varact.sim.store import load_store
 from varact.sim.sweep import parse_sweep
@@ -72,8 +73,6 @@ def main() -> None:
                         help="trials per executor, interleaved; the best is reported")
     parser.add_argument("--output", type=Path, help="also write the table (markdown) here")
     args = parser.parse_args()
-    from dask.distributed import Client, LocalCluster
-
     sweep = make_sweep(args.runs, args.duration)
     load_before = os.getloadavg()
     rows = {}
@@ -82,8 +81,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         base = Path(folder)
         started = time.perf_counter()
-        with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+        with dask_client(local_cluster=args.workers) as client:  # as --local-cluster N
             cluster_start = time.perf_counter() - started
             started = time.perf_counter()  # the workers import varact on their first runs
             timed(make_sweep(2 * args.workers, 0.1), base / "warm-up.parquet",

@@ -38,11 +38,13 @@ def test_serial_processes_and_dask_store_the_same_rows(write_sweep, tmp_path, co
     serial = run_sweep(sweep, _store(tmp_path, "serial"))
     processes = run_sweep(sweep, _store(tmp_path, "processes"), workers=2)
     dask = run_sweep(sweep, _store(tmp_path, "dask"), scheduler=dask_client)
+    batched = run_sweep(sweep, _store(tmp_path, "batched"), scheduler=dask_client, batch=3)
     assert serial.total == serial.ran == 8 and serial.failed == 0
     rows = comparable(serial.frame)
     assert {row["status"] for row in rows} == {"ok"}
     assert comparable(processes.frame) == rows
     assert comparable(dask.frame) == rows
+    assert comparable(batched.frame) == rows  # 3 + 3 + 2 runs per task
     # what is on disk is what was returned, and it loads in one call
     assert comparable(load_store(_store(tmp_path, "dask").parent)) == rows
     # the runs differ from each other (the swept values matter)

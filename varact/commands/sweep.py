@@ -34,6 +34,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         "needs varact[dask]")
     parser.add_argument("--local-cluster", type=int, metavar="N",
                         help="start a Dask LocalCluster of N worker processes")
+    parser.add_argument("--batch", type=int, metavar="N",
+                        help="with Dask: runs per task (default: a few, by the number of runs)")
     parser.add_argument("--retry-failed", action="store_true",
                         help="run again the stored runs that failed or were lost")
     parser.add_argument("--force", action="store_true",
@@ -98,10 +100,14 @@ def run(args: argparse.Namespace) -> int:
     try:
         outcome = run_sweep(sweep, out / STORE_NAME, workers=args.workers,
                             scheduler=args.scheduler, local_cluster=args.local_cluster,
+                            batch=args.batch,
                             progress=progress, retry_failed=args.retry_failed,
                             fresh=args.force)
     except ImportError as error:
         return fail(str(error))
+    except (OSError, TimeoutError) as error:  # e.g. no Dask scheduler at that address
+        return fail(f"cannot run the sweep on {args.scheduler or 'this machine'}: {error}",
+                    status=1)
     except KeyboardInterrupt:
         for bar in bars:
             bar.close()

@@ -10,7 +10,8 @@ Lost workers:
 
 - local processes: when a worker process dies, the pool breaks; the items not finished are
   submitted again to a new pool, once; those lost a second time come back as failures.
-- Dask: the scheduler re-runs the tasks of a worker that dies on another worker (up to
+- Dask: short items are grouped a few per task (``batch``). The scheduler re-runs the
+  tasks of a worker that dies on another worker (up to
   ``distributed.scheduler.allowed-failures`` times, then the task fails with
   ``KilledWorker``, which comes back as a failure).
 """
@@ -18,6 +19,7 @@ Lost workers:
 from __future__ import annotations
 
 import contextlib
+import math
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -34,6 +36,10 @@ EXECUTORS = ("serial", "processes", "dask")
 
 #: how many times the local pool is rebuilt after a worker process died
 POOL_RETRIES = 1
+#: Dask: at most this many items per task ...
+MAX_BATCH = 4
+#: ... and at least this many tasks per worker thread (so the last tasks end together)
+BATCHES_PER_THREAD = 16
 
 
 def _positive_int(name: str, value: Any) -> int:
@@ -82,8 +88,13 @@ def dask_client(scheduler: Any = None, local_cluster: int | None = None) -> Iter
         with Client(scheduler) as client:
             yield client
         return
-    with LocalCluster(n_workers=local_cluster, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+    import dask
+
+    # a worker holds a backlog of tasks (no idle round trip to the scheduler between runs);
+    # the tasks of a worker that dies are still re-run elsewhere
+    with dask.config.set({"distributed.scheduler.worker-saturation": math.inf}), \
+            LocalCluster(n_workers=local_cluster, threads_per_worker=1, processes=True,
+                         dashboard_address=None) as cluster, Client(cluster) as client:
         yield client
 
 
@@ -124,22 +135,34 @@ def _processes(function: Callable[[_T], Any], items: Sequence[_T], workers: int
         yield position, None, "the worker process running it died (twice)"
 
 
-def _dask(function: Callable[[_T], Any], items: Sequence[_T], client: Any
-          ) -> Iterator[tuple[int, Any, str | None]]:
+def _run_batch(task: tuple[Callable[[_T], Any], Sequence[_T]]) -> list[Any]:
+    function, items = task
+    return [function(item) for item in items]
+
+
+def _dask(function: Callable[[_T], Any], items: Sequence[_T], client: Any,
+          batch: int | None = None) -> Iterator[tuple[int, Any, str | None]]:
     from dask.distributed import as_completed
 
-    futures = client.map(function, list(items), pure=False)
-    positions = {future.key: position for position, future in enumerate(futures)}
+    if batch is None:
+        threads = sum(client.nthreads().values()) or 1
+        batch = max(1, min(MAX_BATCH, len(items) // (BATCHES_PER_THREAD * threads)))
+    starts = range(0, len(items), batch)
+    futures = client.map(_run_batch, [(function, items[i:i + batch]) for i in starts],
+                         pure=False)
+    first = {future.key: start for start, future in zip(starts, futures, strict=True)}
     remaining = set(futures)
     try:
         for future in as_completed(futures):
             remaining.discard(future)
-            position = positions[future.key]
+            start = first[future.key]
             if future.status == "error":
                 error = future.exception()
-                yield position, None, f"{type(error).__name__}: {error}"
+                for position in range(start, min(start + batch, len(items))):
+                    yield position, None, f"{type(error).__name__}: {error}"
             else:
-                yield position, future.result(), None
+                for offset, result in enumerate(future.result()):
+                    yield start + offset, result, None
             future.release()
     finally:
         if remaining:
@@ -147,8 +170,8 @@ def _dask(function: Callable[[_T], Any], items: Sequence[_T], client: Any
 
 
 def run_unordered(function: Callable[[_T], Any], items: Sequence[_T], *, workers: int = 1,
-                  scheduler: Any = None, local_cluster: int | None = None
-                  ) -> Iterator[tuple[int, Any, str | None]]:
+                  scheduler: Any = None, local_cluster: int | None = None,
+                  batch: int | None = None) -> Iterator[tuple[int, Any, str | None]]:
     """Apply a picklable top-level ``function`` to ``items``; yield results as they finish.
 
     Parameters
@@ -161,6 +184,10 @@ def run_unordered(function: Callable[[_T], Any], items: Sequence[_T], *, workers
         Dask scheduler address (``"tcp://host:8786"``) or a connected ``Client``.
     local_cluster
         Start a Dask ``LocalCluster`` of this many worker processes instead.
+    batch
+        Dask only: items per task (default: up to :data:`MAX_BATCH`, keeping at least
+        :data:`BATCHES_PER_THREAD` tasks per worker thread). A task costs the scheduler a
+        few milliseconds; batching short runs keeps that small against the runs.
 
     Yields
     ------
@@ -176,5 +203,7 @@ def run_unordered(function: Callable[[_T], Any], items: Sequence[_T], *, workers
     elif executor == "processes":
         yield from _processes(function, items, workers)
     else:
+        if batch is not None:
+            _positive_int("batch", batch)
         with dask_client(scheduler, local_cluster) as client:
-            yield from _dask(function, items, client)
+            yield from _dask(function, items, client, batch)

@@ -222,7 +222,7 @@ class SweepRun:
     metrics: tuple[str, ...] = field(default=SWEEP_METRICS)
 
 
-def _parameter(table: Table, mode: str, index: int) -> Parameter:
+def _parameter(table: Table, mode: str) -> Parameter:
     key = table.string("key")
     parse_key_path(table.key_path("key"), key)
     values = table.raw("values", None)
@@ -256,7 +256,6 @@ def _parameter(table: Table, mode: str, index: int) -> Parameter:
     elif num is not None or log:
         table.error("num" if num is not None else "log", "num / log only with low and high",
                     num if num is not None else log)
-    del index
     return Parameter(key, tuple(values) if values is not None else None, low, high, num, log,
                      tuple(choices) if choices is not None else None)
 
@@ -319,7 +318,7 @@ def parse_sweep(data: dict[str, Any], source: str = "<sweep>") -> Sweep:
     tables = head.tables("parameters")
     if not tables:
         head.error("parameters", "at least one [[sweep.parameters]] table", "none")
-    parameters = tuple(_parameter(table, mode, i) for i, table in enumerate(tables))
+    parameters = tuple(_parameter(table, mode) for table in tables)
     keys = [parameter.key for parameter in parameters]
     for i, key in enumerate(keys):
         if key in keys[:i]:

@@ -98,6 +98,7 @@ def run_sweep(
     workers: int = 1,
     scheduler: Any = None,
     local_cluster: int | None = None,
+    batch: int | None = None,
     progress: Callable[[int], ProgressCallback] | None = None,
     retry_failed: bool = False,
     fresh: bool = False,
@@ -111,7 +112,7 @@ def run_sweep(
         The sweep (:func:`varact.sim.sweep.load_sweep`).
     store
         Path of the result store (a Parquet file, created if absent).
-    workers, scheduler, local_cluster
+    workers, scheduler, local_cluster, batch
         The executor (see :func:`varact.sim.executors.run_unordered`).
     progress
         ``progress(number of runs to do)`` returns a callback called with ``ok`` per run.
@@ -150,7 +151,7 @@ def run_sweep(
         with _terminate_as_interrupt():
             for position, outcome, failure in run_unordered(
                     execute_run, todo, workers=workers, scheduler=scheduler,
-                    local_cluster=local_cluster):
+                    local_cluster=local_cluster, batch=batch):
                 row = _row(todo[position], outcome, failure)
                 results.add(row)
                 ran += 1
