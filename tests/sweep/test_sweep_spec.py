@@ -183,9 +183,12 @@ def test_a_bad_sweep_table_names_its_key(write_sweep, table, key):
     ("choices = [1.0, 2.0]", "choices"),
     ("values = []", "values"),
     ("low = 0.0\nhigh = 1.0\nnum = 3\nlog = true", "low"),
+    ("low = 0.5\nhigh = 1.0\nnum = 3 # random", "num"),
 ])
 def test_a_bad_parameter_names_its_key(write_sweep, parameter, key):
-    text = f"[sweep]\n[[sweep.parameters]]\nkey = 'guidance.speed'\n{parameter}\n"
+    mode = 'mode = "random"\nruns = 2\n' if "random" in parameter else ""
+    parameter = parameter.replace("# random", "")
+    text = f"[sweep]\n{mode}[[sweep.parameters]]\nkey = 'guidance.speed'\n{parameter}\n"
     with pytest.raises(ScenarioError, match=rf"sweep\.parameters\[0\]\.{key}"):
         load_sweep(write_sweep(text))
 

@@ -253,6 +253,9 @@ def _parameter(table: Table, mode: str) -> Parameter:
             table.error("low", "a number > 0 (log = true)", low)
         if mode == "grid" and num is None:
             table.error("num", "the number of values of the range in grid mode", "nothing")
+        if mode == "random" and num is not None:
+            table.error("num", "no num in random mode (the range is drawn from; runs gives "
+                        "the number of draws)", num)
     elif num is not None or log:
         table.error("num" if num is not None else "log", "num / log only with low and high",
                     num if num is not None else log)
