@@ -21,6 +21,7 @@ COMMANDS: dict[str, str] = {
     "demo": "varact.commands.demo",
     "bench": "varact.bench",
     "degrade": "varact.commands.degrade",
+    "sweep": "varact.commands.sweep",
 }
 
 

@@ -59,14 +59,26 @@ def _run_all(args: argparse.Namespace) -> int:
 
     if args.scenario:
         return fail("give either a scenario or --all, not both")
+    from varact.sim.progress import RunProgress
+
+    bars: list[RunProgress] = []
+
+    def progress(total: int):
+        bars.append(RunProgress(total, "compare --all"))
+        return lambda run: bars[-1](run.ok)
+
     folder = output_folder(args.out, Path("varact-runs") / "library", args.force)
     try:
         with folder as staging:  # an exception discards the folder
             campaign = run_library(None, _names(args), duration=args.duration,
-                                   workers=args.workers, scheduler=args.scheduler)
+                                   workers=args.workers, scheduler=args.scheduler,
+                                   progress=progress)
             written = write_summary(campaign, staging, figures=not args.no_figures)
     except ImportError as error:
         return fail(str(error))
+    finally:
+        for bar in bars:
+            bar.close()
     out = folder.target
     print(summary_markdown(summary_frame(campaign)))
     for run in campaign.retried:

@@ -270,8 +270,15 @@ class LostWork(NamedTuple):
     attempts: int
 
 
-def _pool_round(function: Callable[[_T], _R], items: list[_T], workers: int
-                ) -> list[_R | BaseException]:
+def _notify(results: Iterable[_R], on_result: Callable[[_R], None] | None) -> Iterable[_R]:
+    for result in results:
+        if on_result is not None:
+            on_result(result)
+        yield result
+
+
+def _pool_round(function: Callable[[_T], _R], items: list[_T], workers: int,
+                on_result: Callable[[_R], None] | None = None) -> list[_R | BaseException]:
     """One pass in a fresh pool: each item's result, or the exception of its future.
 
     A worker that dies (killed, out of memory, a crash in a C extension) breaks the whole
@@ -283,9 +290,13 @@ def _pool_round(function: Callable[[_T], _R], items: list[_T], workers: int
         futures = [pool.submit(function, item) for item in items]
         for future in futures:
             try:
-                outcomes.append(future.result())
+                result = future.result()
             except BrokenProcessPool as error:
                 outcomes.append(error)
+                continue
+            if on_result is not None:
+                on_result(result)
+            outcomes.append(result)
     return outcomes
 
 
@@ -298,7 +309,8 @@ def _isolated(function: Callable[[_T], _R], item: _T) -> _R | BaseException:
             return error
 
 
-def _local_map(function: Callable[[_T], _R], items: list[_T], workers: int, retries: int
+def _local_map(function: Callable[[_T], _R], items: list[_T], workers: int, retries: int,
+               on_result: Callable[[_R], None] | None = None
                ) -> tuple[list[_R | LostWork], list[int]]:
     """Run ``items`` in local processes; retry the ones lost to a dead worker.
 
@@ -315,7 +327,7 @@ def _local_map(function: Callable[[_T], _R], items: list[_T], workers: int, retr
     while pending:
         attempt += 1
         if attempt == 1:
-            outcomes = _pool_round(function, [items[i] for i in pending], workers)
+            outcomes = _pool_round(function, [items[i] for i in pending], workers, on_result)
         else:
             with ThreadPoolExecutor(max_workers=min(workers, len(pending))) as threads:
                 outcomes = list(threads.map(lambda i: _isolated(function, items[i]), pending))
@@ -331,6 +343,8 @@ def _local_map(function: Callable[[_T], _R], items: list[_T], workers: int, retr
                 raise outcome
             else:
                 results[index] = outcome
+                if attempt > 1 and on_result is not None:
+                    on_result(outcome)
         pending = lost if attempt <= retries else []
     return results, attempts
 
@@ -344,7 +358,8 @@ def _check_retries(retries: int) -> int:
 
 def parallel_map(function: Callable[[_T], _R], items: Sequence[_T], *, workers: int = 1,
                  scheduler: Any = None, retries: int = 1,
-                 on_lost: Callable[[_T, LostWork], _R] | None = None) -> list[_R]:
+                 on_lost: Callable[[_T, LostWork], _R] | None = None,
+                 on_result: Callable[[_R], None] | None = None) -> list[_R]:
     """Apply a picklable top-level ``function`` to ``items``, keeping their order.
 
     Serially when ``workers == 1`` and no ``scheduler``; in ``workers`` local processes;
@@ -356,6 +371,7 @@ def parallel_map(function: Callable[[_T], _R], items: Sequence[_T], *, workers: 
     times (default once). An item still lost after that becomes ``on_lost(item, lost)``
     (a :class:`LostWork` with the error and the attempts); without ``on_lost`` a
     :class:`~varact.errors.VaractError` lists the lost items.
+    ``on_result(result)`` is called as each result comes back (for progress reporting).
     """
     workers = _check_workers(workers)
     retries = _check_retries(retries)
@@ -364,10 +380,10 @@ def parallel_map(function: Callable[[_T], _R], items: Sequence[_T], *, workers: 
         if workers != 1:
             raise ValidationError("workers", "1 when a Dask scheduler is given (the cluster "
                                   "has its own workers)", workers)
-        return _dask_map(function, items, scheduler)
+        return list(_notify(_dask_map(function, items, scheduler), on_result))
     if workers == 1 or len(items) <= 1:
-        return [function(item) for item in items]
-    results, _ = _local_map(function, items, workers, retries)
+        return list(_notify(map(function, items), on_result))
+    results, _ = _local_map(function, items, workers, retries, on_result)
     lost = [i for i, result in enumerate(results) if isinstance(result, LostWork)]
     if lost and on_lost is None:
         raise VaractError(f"{len(lost)} of {len(items)} items were lost to dead worker "
@@ -399,8 +415,9 @@ def _lost_run(spec: RunSpec, lost: LostWork) -> CampaignRun:
 
 
 def run_specs(specs: Iterable[RunSpec], *, workers: int = 1,
-              scheduler: Any = None, retries: int = 1) -> list[CampaignRun]:
-    """Execute specs (see :func:`parallel_map` for ``workers``, ``scheduler``, ``retries``).
+              scheduler: Any = None, retries: int = 1,
+              on_result: Callable[[CampaignRun], None] | None = None) -> list[CampaignRun]:
+    """Execute specs (see :func:`parallel_map` for the keywords).
 
     A run whose local worker process died is run again (``retries`` times, default once);
     the finished runs are kept, and a run lost on every attempt is a failed
@@ -410,15 +427,20 @@ def run_specs(specs: Iterable[RunSpec], *, workers: int = 1,
     workers = _check_workers(workers)
     retries = _check_retries(retries)
     if scheduler is None and workers != 1 and len(specs) > 1:
-        results, attempts = _local_map(execute, specs, workers, retries)
+        results, attempts = _local_map(execute, specs, workers, retries, on_result)
         runs = []
         for spec, result, count in zip(specs, results, attempts, strict=True):
-            run = _lost_run(spec, result) if isinstance(result, LostWork) else result
+            if isinstance(result, LostWork):
+                run = _lost_run(spec, result)
+                if on_result is not None:
+                    on_result(run)
+            else:
+                run = result
             run.attempts = count
             runs.append(run)
         return runs
     return parallel_map(execute, specs, workers=workers, scheduler=scheduler,
-                        retries=retries, on_lost=_lost_run)
+                        retries=retries, on_lost=_lost_run, on_result=on_result)
 
 
 def run_library(
@@ -429,6 +451,7 @@ def run_library(
     workers: int = 1,
     scheduler: Any = None,
     retries: int = 1,
+    progress: Callable[[int], Callable[[CampaignRun], None]] | None = None,
 ) -> Campaign:
     """Run scenarios (default: the whole library) with allocators and collect the results.
 
@@ -443,6 +466,8 @@ def run_library(
         instead (its workers need varact installed). Requires ``varact[dask]``.
     retries
         Extra attempts of runs lost to a dead local worker process (default 1).
+    progress
+        ``progress(number of runs)`` returns a callback called with each finished run.
 
     Returns
     -------
@@ -452,7 +477,8 @@ def run_library(
     """
     _check_workers(workers)
     specs = make_specs(scenarios, allocators, duration)
-    runs = run_specs(specs, workers=workers, scheduler=scheduler, retries=retries)
+    runs = run_specs(specs, workers=workers, scheduler=scheduler, retries=retries,
+                     on_result=progress(len(specs)) if progress is not None else None)
     descriptions = {}
     for spec in specs:
         if spec.scenario not in descriptions:
