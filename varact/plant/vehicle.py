@@ -144,6 +144,17 @@ class Vehicle:
         return integrate(lambda time, x: self.derivative(time, x, forces), t, state, dt,
                          method=method, substeps=substeps)
 
+    def to_iosystem(self, **options):
+        """This vehicle as a continuous-time ``control.nlsys`` (python-control).
+
+        States and outputs ``x, y, theta_m, u, v, r``, inputs the thrust of each thruster
+        [N] labelled by thruster name, the efficiencies as the parameter ``efficiency``.
+        Options: see :func:`varact.interop.vehicle_iosystem`.
+        """
+        from varact.interop.plant import vehicle_iosystem
+
+        return vehicle_iosystem(self, **options)
+
     def __repr__(self) -> str:
         label = f"{self.name!r}, " if self.name else ""
         return f"Vehicle({label}{self.n_thrusters} thrusters, {self.dynamics!r})"
