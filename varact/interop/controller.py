@@ -154,7 +154,6 @@ def controller_iosystem(controller: LawController,
     """
     if controller.dt is None:
         raise ValueError("controller_iosystem needs a LawController with a control period dt")
-    n = controller.vehicle.n_thrusters
     names, inputs, states = _labels(controller.vehicle)
 
     def output(t, x, u, params):

@@ -115,7 +115,6 @@ def sampled_plant(vehicle: Vehicle, dt: float, *, method: str = "rk4", substeps:
         raise ValidationError("method", f"a fixed-step scheme, one of {sorted(INTEGRATORS)}",
                               method)
     continuous = vehicle_iosystem(vehicle)
-    n = vehicle.n_thrusters
     names = vehicle.thruster_names
     actuator = vehicle.actuator
 

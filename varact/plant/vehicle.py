@@ -145,7 +145,7 @@ class Vehicle:
                          method=method, substeps=substeps)
 
     def to_iosystem(self, **options):
-        """This vehicle as a continuous-time ``control.nlsys`` (python-control).
+        """Return the vehicle as a continuous-time ``control.nlsys`` (python-control).
 
         States and outputs ``x, y, theta_m, u, v, r``, inputs the thrust of each thruster
         [N] labelled by thruster name, the efficiencies as the parameter ``efficiency``.
