@@ -6,6 +6,9 @@
 - :func:`controller_iosystem`: the guidance-and-allocation controller as a discrete-time
   system at its control rate; :func:`closed_loop` interconnects the two and
   :func:`closed_loop_response` simulates the result with python-control.
+- :func:`linearised_path_errors`: the closed loop linearised (``control.linearize``) about
+  steady following of a line or circle, in error coordinates; :func:`closed_form_poles` and
+  :func:`gains_from_specs` relate its poles to the law gains.
 """
 
 from varact.interop.closed_loop import ClosedLoop, closed_loop, closed_loop_response
@@ -14,16 +17,36 @@ from varact.interop.controller import (
     continuous_controller_iosystem,
     controller_iosystem,
 )
+from varact.interop.gains import (
+    LawGains,
+    closed_form_poles,
+    gains_from_specs,
+    second_order_gains,
+)
+from varact.interop.linearise import (
+    ErrorModel,
+    continuous_closed_loop,
+    error_iosystem,
+    linearised_path_errors,
+)
 from varact.interop.plant import DISTURBANCE_NAMES, sampled_plant, vehicle_iosystem
 
 __all__ = [
     "DISTURBANCE_NAMES",
     "ClosedLoop",
+    "ErrorModel",
+    "LawGains",
     "LawController",
     "closed_loop",
+    "closed_form_poles",
     "closed_loop_response",
+    "continuous_closed_loop",
     "continuous_controller_iosystem",
     "controller_iosystem",
+    "error_iosystem",
+    "gains_from_specs",
+    "linearised_path_errors",
     "sampled_plant",
+    "second_order_gains",
     "vehicle_iosystem",
 ]
