@@ -72,6 +72,30 @@ def test_sampled_plant_applies_the_rate_limit_against_the_previous_thrust():
     np.testing.assert_allclose(after[6:], [0.2, -0.2, 0.0])  # 20 N/s * 10 ms
 
 
+def test_controller_to_iosystem_is_discrete_at_its_control_rate_and_steps_like_it():
+    from varact.control import Controller
+
+    vehicle = crab3()
+    path = Circle((0.0, 0.0), 5.0)
+    controller = Controller(vehicle, path, "qp", control_rate=40.0)
+    system = controller.to_iosystem()
+    assert control.isdtime(system) and system.dt == pytest.approx(0.025)
+    assert system.input_labels == STATES + ["d_T1", "d_T2", "d_T3"]
+    assert system.state_labels == ["s", "command_T1", "command_T2", "command_T3"]
+    assert system.output_labels == ["T1", "T2", "T3"]
+    state = np.array([0.0, -4.0, 0.0, 0.5, 0.0, 0.0])
+    s0 = system.stepped.reset(state)
+    u = np.r_[state, np.ones(3)]
+    forces = system.output(0.0, np.r_[s0, np.zeros(3)], u)
+    after = system.dynamics(0.0, np.r_[s0, np.zeros(3)], u)
+    reference = Controller(vehicle, path, "qp", control_rate=40.0)
+    reference.reset(state)
+    out = reference.step(0.0, state, np.ones(3))
+    np.testing.assert_allclose(forces, out.forces, atol=1e-12)
+    np.testing.assert_allclose(after, np.r_[reference.s, out.forces], atol=1e-12)
+    assert after[0] > s0  # the target moved on
+
+
 def _crab3_with_loss():
     efficiency = VehicleEfficiency(3, {0: StepEfficiency(time=6.0, value=0.0)})
     return crab3().with_efficiency(efficiency)

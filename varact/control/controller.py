@@ -337,6 +337,16 @@ class Controller:
                              {}, TaskValues(), False, False, StepTimings(elapsed, 0.0, elapsed),
                              message)
 
+    def to_iosystem(self, name: str = "controller"):
+        """Return this controller as a discrete-time ``control.nlsys`` at its control rate.
+
+        Inputs the state and the efficiency estimate, states the target arc length and the
+        previous command, outputs the forces: see :func:`varact.interop.controller_iosystem`.
+        """
+        from varact.interop.controller import controller_iosystem
+
+        return controller_iosystem(self, name)
+
     def __repr__(self) -> str:
         return (f"Controller({self.n} thrusters, allocator={self.allocator_name!r}, "
                 f"{self.control_rate:g} Hz, s={self.s})")

@@ -13,9 +13,10 @@
 
 from varact.interop.closed_loop import ClosedLoop, closed_loop, closed_loop_response
 from varact.interop.controller import (
-    LawController,
+    SteppedController,
     continuous_controller_iosystem,
     controller_iosystem,
+    law_controller,
 )
 from varact.interop.gains import (
     LawGains,
@@ -36,7 +37,7 @@ __all__ = [
     "ClosedLoop",
     "ErrorModel",
     "LawGains",
-    "LawController",
+    "SteppedController",
     "closed_loop",
     "closed_form_poles",
     "closed_loop_response",
@@ -45,6 +46,7 @@ __all__ = [
     "controller_iosystem",
     "error_iosystem",
     "gains_from_specs",
+    "law_controller",
     "linearised_path_errors",
     "sampled_plant",
     "second_order_gains",

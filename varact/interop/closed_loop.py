@@ -20,12 +20,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import check_positive
+from varact.control import Controller
 from varact.errors import ValidationError
 from varact.interop.controller import (
     COMMAND_STATE_PREFIX,
     EFFICIENCY_INPUT_PREFIX,
-    LawController,
+    SteppedController,
     controller_iosystem,
+    law_controller,
 )
 from varact.interop.plant import sampled_plant
 from varact.plant.vehicle import STATE_NAMES, Vehicle
@@ -45,13 +47,14 @@ class ClosedLoop:
     plant, controller_system
         Its two parts.
     controller
-        The :class:`LawController` behind ``controller_system``.
+        The :class:`SteppedController` behind ``controller_system``.
     """
 
     system: control.InterconnectedSystem
     plant: control.NonlinearIOSystem
     controller_system: control.NonlinearIOSystem
-    controller: LawController
+    controller: SteppedController
+    vehicle: Vehicle
 
     @property
     def dt(self) -> float:
@@ -63,7 +66,7 @@ class ClosedLoop:
 
         ``s`` defaults to the point of the path closest to the vehicle (as ``simulate``).
         """
-        vehicle = self.controller.vehicle
+        vehicle = self.vehicle
         state = vehicle.check_state(state, "initial_state")
         s0 = self.controller.reset(state, s)
         n = vehicle.n_thrusters
@@ -77,13 +80,22 @@ def closed_loop(vehicle: Vehicle, path: Any, law: Any = "auto", allocator: Any =
     """Build the sampled closed loop with :func:`control.interconnect`.
 
     Parameters are those of :func:`varact.sim.simulate` (``control_rate`` [Hz], ``method``
-    ``"rk4"`` / ``"rk2"``, ``substeps`` plant steps per control period).
+    ``"rk4"`` / ``"rk2"``, ``substeps`` plant steps per control period); ``path`` may also be
+    a ready :class:`~varact.control.Controller` (then ``law``, ``allocator`` and the options
+    are its own).
     """
     dt = 1.0 / check_positive("control_rate", control_rate)
     plant = sampled_plant(vehicle, dt, method=method, substeps=substeps, name="plant")
-    controller = LawController(vehicle, path, law, allocator, dt=dt,
-                               allocator_options=allocator_options, effort=effort,
-                               effort_linear=effort_linear)
+    if isinstance(path, Controller):
+        made = path
+        if abs(made.dt - dt) > 1e-12 * dt:
+            raise ValidationError("control_rate", f"the controller's rate {made.control_rate:g} Hz",
+                                  control_rate)
+    else:
+        made = law_controller(vehicle, path, law, allocator, control_rate=control_rate,
+                              allocator_options=allocator_options, effort=effort,
+                              effort_linear=effort_linear)
+    controller = SteppedController(made)
     ctrl = controller_iosystem(controller, name="controller")
     names = vehicle.thruster_names
     system = control.interconnect(
@@ -94,7 +106,7 @@ def closed_loop(vehicle: Vehicle, path: Any, law: Any = "auto", allocator: Any =
         + [f"controller.{name}" for name in names],
         outputs=list(STATE_NAMES) + list(names),
         name="closed_loop")
-    return ClosedLoop(system, plant, ctrl, controller)
+    return ClosedLoop(system, plant, ctrl, controller, vehicle)
 
 
 def closed_loop_response(loop: ClosedLoop, initial_state: ArrayLike, duration: float,
@@ -110,7 +122,7 @@ def closed_loop_response(loop: ClosedLoop, initial_state: ArrayLike, duration: f
         If the schedule depends on the state: an external input cannot carry it (use
         :func:`varact.sim.simulate`).
     """
-    vehicle = loop.controller.vehicle
+    vehicle = loop.vehicle
     if vehicle.efficiency.depends_on_state:
         raise ValidationError("vehicle.efficiency", "a schedule of time only (it is the "
                               "closed loop's external input)", "a state-dependent schedule")
@@ -126,6 +138,6 @@ def closed_loop_response(loop: ClosedLoop, initial_state: ArrayLike, duration: f
 
 def _state_labels(loop: ClosedLoop) -> list[str]:
     """Labels of the loop's states (plant then controller)."""
-    names = loop.controller.vehicle.thruster_names
+    names = loop.vehicle.thruster_names
     return (list(STATE_NAMES) + [f"thrust_{name}" for name in names] + ["s"]
             + [COMMAND_STATE_PREFIX + name for name in names])

@@ -41,8 +41,9 @@ from varact.errors import ValidationError
 from varact.guidance import AlongPath, FixedHeading
 from varact.interop.controller import (
     EFFICIENCY_INPUT_PREFIX,
-    LawController,
+    SteppedController,
     continuous_controller_iosystem,
+    law_controller,
 )
 from varact.interop.plant import DISTURBANCE_NAMES, vehicle_iosystem
 from varact.plant.actuation import check_efficiency
@@ -66,7 +67,7 @@ C_PRIME_ERRORS = ("s1", "y1", "chi", "speed_error", "lateral_velocity", "r")
 def continuous_closed_loop(vehicle: Vehicle, path: Any, law: Any = "auto",
                            allocator: Any = "pinv-zeta", *,
                            efficiency: ArrayLike | None = None
-                           ) -> tuple[control.InterconnectedSystem, LawController]:
+                           ) -> tuple[control.InterconnectedSystem, SteppedController]:
     """The continuous-time closed loop (no sampling), built with :func:`control.interconnect`.
 
     Inputs ``X_d, Y_d, N_d`` (body-frame disturbance [N, N, N m]) and ``d_<name>`` (the
@@ -77,7 +78,8 @@ def continuous_closed_loop(vehicle: Vehicle, path: Any, law: Any = "auto",
     d = check_efficiency(vehicle.efficiency(0.0, None) if efficiency is None else efficiency,
                          vehicle.n_thrusters)
     plant = vehicle_iosystem(vehicle, disturbance=True, efficiency=d, name="plant")
-    controller = LawController(vehicle, path, law, allocator, dt=None)
+    controller = SteppedController(law_controller(vehicle, path, law, allocator,
+                                                  control_rate=None))
     ctrl = continuous_controller_iosystem(controller, name="controller")
     names = vehicle.thruster_names
     system = control.interconnect(
@@ -122,7 +124,7 @@ class ErrorModel:
     loop
         The interconnected continuous closed loop (physical coordinates).
     controller
-        The :class:`LawController` in it.
+        The :class:`SteppedController` in it.
     """
 
     system: control.NonlinearIOSystem
@@ -132,7 +134,7 @@ class ErrorModel:
     curvature: float
     speed: float
     loop: control.InterconnectedSystem
-    controller: LawController
+    controller: SteppedController
 
 
 def error_iosystem(vehicle: Vehicle, path: Any, law: Any = "auto",
@@ -156,7 +158,7 @@ def error_iosystem(vehicle: Vehicle, path: Any, law: Any = "auto",
                                               efficiency=efficiency)
     d = check_efficiency(vehicle.efficiency(0.0, None) if efficiency is None else efficiency,
                          vehicle.n_thrusters)
-    follower = controller.follower
+    follower = controller.controller.follower
     target = follower.target
     if s0 is None:
         s0 = 0.0 if path_closed(target.path) else 0.5 * target.path.length
