@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -142,3 +143,31 @@ def test_colinear_circle_is_the_reports_radius():
     assert [(c.kind, c.size) for c in colinear_cases()] == [("line", 0.0), ("circle", 10.0)]
     with pytest.raises(ValueError, match="^kind"):
         ColinearCase("spiral", 1.0).path()
+
+
+@pytest.mark.slow
+def test_figure6_default_rate_has_converged(figure6_runs):
+    """Halving the default rate changes the quoted numbers of the hardest case by < 2.5 %.
+
+    With first-order sampled-data error, |Q(f/2) - Q(f)| estimates the error of Q(f). At the
+    report's 50 Hz the mean of r on the 10 m circle moves by a third (it has not converged).
+    """
+    cases, results = figure6_runs
+    index = next(i for i, c in enumerate(cases) if c.kind == "circle" and c.size == 10.0)
+    case = cases[index]
+    full = case_summary(results[index], case)
+    half_case = replace(case, control_rate=case.control_rate / 2)
+    half = case_summary(run_case(half_case), half_case)
+    for key in ("r_mean", "r_variation", "settling_time"):
+        change = abs(half[key] - full[key]) / abs(full[key])
+        print(f"{key}: {half[key]:.4g} at {half_case.control_rate:g} Hz, {full[key]:.4g} at "
+              f"{case.control_rate:g} Hz ({change:.2%})")
+        assert change < 0.025, key
+
+
+def test_convergence_statement_names_the_rate_and_the_error():
+    from varact.sim.reproduction import FIGURE6_CONTROL_RATE, convergence_statement
+
+    text = convergence_statement()
+    assert f"{FIGURE6_CONTROL_RATE:g} Hz" in text and "rad/s" in text
+    assert figure6_cases()[0].control_rate == FIGURE6_CONTROL_RATE

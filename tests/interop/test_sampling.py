@@ -17,17 +17,20 @@ LINE = Line((0.0, 0.0), (100.0, 0.0))
 def test_c2d_loop_poles_tend_to_the_continuous_ones_at_first_order():
     vehicle = crab3()
     follower = PathFollower(LINE, vehicle.dynamics, orientation=AlongPath())
-    continuous = np.sort(np.r_[np.linalg.eigvals(
-        linearised_path_errors(vehicle, LINE, follower).A).real, 0.0])  # + translation mode
+    continuous = np.r_[np.linalg.eigvals(linearised_path_errors(vehicle, LINE, follower).A),
+                       0.0]  # + the translation mode along the line
     errors = []
     for rate in (50.0, 200.0):
         discrete, mapped = discrete_loop_poles(vehicle, LINE, follower, control_rate=rate)
-        equivalent = np.sort(np.log(discrete.astype(complex)).real * rate)
-        errors.append(np.abs(equivalent - continuous).max())
-        assert np.abs(np.sort(np.abs(mapped)) - np.sort(np.exp(continuous / rate))).max() < 1e-5
+        np.testing.assert_allclose(np.sort(np.abs(mapped)),
+                                   np.sort(np.abs(np.exp(continuous / rate))), atol=1e-5)
         assert np.all(np.abs(discrete) <= 1.0 + 1e-9)
-    assert 3.0 < errors[0] / errors[1] < 5.0  # error ~ dt: 4x the rate, 4x smaller
-    assert errors[1] < 0.06
+        # equivalent continuous poles log(z)/dt; compare characteristic polynomials (the
+        # double pole at -1 splits like sqrt(dt), its polynomial moves like dt)
+        equivalent = np.log(discrete.astype(complex)) * rate
+        errors.append(np.abs(np.poly(equivalent) - np.poly(continuous)).max())
+    assert 3.5 < errors[0] / errors[1] < 4.5  # error ~ dt: 4x the rate, 4x smaller
+    assert errors[1] < 0.03 * np.abs(np.poly(continuous)).max()  # 1.7 % at 200 Hz
 
 
 @pytest.mark.slow

@@ -9,6 +9,8 @@
 - :func:`linearised_path_errors`: the closed loop linearised (``control.linearize``) about
   steady following of a line or circle, in error coordinates; :func:`closed_form_poles` and
   :func:`gains_from_specs` relate its poles to the law gains.
+- :func:`sampled_data_error` and :func:`discrete_loop_poles`: what the control rate does,
+  against the continuous-time law and through :func:`control.c2d`.
 """
 
 from varact.interop.closed_loop import ClosedLoop, closed_loop, closed_loop_response
@@ -31,6 +33,7 @@ from varact.interop.linearise import (
     linearised_path_errors,
 )
 from varact.interop.plant import DISTURBANCE_NAMES, sampled_plant, vehicle_iosystem
+from varact.interop.sampling import continuous_response, discrete_loop_poles, sampled_data_error
 
 __all__ = [
     "DISTURBANCE_NAMES",
@@ -42,12 +45,15 @@ __all__ = [
     "closed_form_poles",
     "closed_loop_response",
     "continuous_closed_loop",
+    "continuous_response",
     "continuous_controller_iosystem",
     "controller_iosystem",
+    "discrete_loop_poles",
     "error_iosystem",
     "gains_from_specs",
     "law_controller",
     "linearised_path_errors",
+    "sampled_data_error",
     "sampled_plant",
     "second_order_gains",
     "vehicle_iosystem",

@@ -26,6 +26,16 @@ What the report claims, and what the equations say:
   potential. :func:`case_summary` reports both the variation of r over the last 10 s and the
   drift of E.
 
+Sampling: the report runs law C at 50 Hz (``REPORT_CONTROL_RATE``). With the heading free the
+crab spins on the small circles (about 3 rad/s on the 10 m one) while each force is held in the
+body frame for a whole period, so the 50 Hz runs still carry first-order sampled-data error:
+against the continuous-time law (:func:`varact.interop.sampled_data_error`) the yaw rate is off
+by up to 2.45 rad/s at 50 Hz, 0.93 at 200 Hz, 0.27 at 800 Hz. The reproduction runs at
+``FIGURE6_CONTROL_RATE`` = 1 kHz, where the numbers it quotes (settling time, mean and range of
+r over the last 10 s, energy drift) are within 2 % of their continuous-time limits on the
+hardest case; ``FIGURE6_CONVERGENCE`` holds the study and :func:`convergence_statement` says it
+in words (the figure's title carries it).
+
 Section 3.3.1.2 (law C'): the Lapierre-Soetanto AUV with two colinear thrusters
 (:func:`colinear_auv`) on a line and on a circle of radius 10 m (:func:`run_colinear`).
 """
@@ -53,13 +63,18 @@ __all__ = [
     "ALLOCATOR",
     "ANGLE_PAIRS",
     "DIAMETERS",
+    "FIGURE6_CONTROL_RATE",
+    "FIGURE6_CONVERGENCE",
+    "FIGURE6_LIMITS",
     "LINE_SLOPES",
+    "REPORT_CONTROL_RATE",
     "REPORT_START",
     "ColinearCase",
     "ReproductionCase",
     "case_summary",
     "colinear_auv",
     "colinear_cases",
+    "convergence_statement",
     "figure6_cases",
     "heading_energy",
     "plot_yaw_rates",
@@ -83,6 +98,24 @@ ANGLE_PAIRS = ((2 * math.pi / 3, -2 * math.pi / 3), (math.pi / 2, math.pi),
                (math.pi / 4, -math.pi / 2))
 #: the report's allocator (eq. 20), without limits
 ALLOCATOR = "pinv-zeta"
+#: the report's control rate [Hz]
+REPORT_CONTROL_RATE = 50.0
+#: the rate the reproduction runs Figure 6 at [Hz]: its numbers have converged there
+FIGURE6_CONTROL_RATE = 1000.0
+#: convergence study of Figure 6 on its hardest case (circle D = 10 m, bearings +-120 deg), one
+#: row per control rate: ``rate`` [Hz], ``r_error`` = max |r - r_continuous| over the 30 s
+#: [rad/s] against the continuous-time law (integrated by python-control, DOP853 at rtol 1e-10),
+#: then the numbers :func:`case_summary` quotes: ``settling_time`` [s], ``r_mean`` and
+#: ``r_variation`` over the last 10 s [rad/s]. Measured with
+#: :func:`varact.interop.sampled_data_error` (notebook 10 shows how).
+FIGURE6_CONVERGENCE = tuple(
+    dict(zip(("rate", "r_error", "settling_time", "r_mean", "r_variation"), row, strict=True))
+    for row in ((50.0, 2.448, 8.72, 4.802, 0.1737), (100.0, 1.301, 8.81, 3.550, 0.2384),
+                (200.0, 0.934, 8.86, 3.256, 0.2616), (400.0, 0.485, 8.885, 3.172, 0.2690),
+                (800.0, 0.270, 8.898, 3.128, 0.2738), (1000.0, 0.226, 8.90, 3.117, 0.2749),
+                (1600.0, 0.149, 8.903, 3.099, 0.2765)))
+#: continuous-time limits of the quoted numbers (first-order Richardson from 800 and 1600 Hz)
+FIGURE6_LIMITS = {"settling_time": 8.908, "r_mean": 3.070, "r_variation": 0.2792}
 #: thrust limit of the reproduction vehicles [N]: never reached, so nothing is clipped
 _NO_LIMIT = 1.0e3
 #: circle centre [m] (the report does not give it)
@@ -150,7 +183,7 @@ class ReproductionCase:
     kind: str
     size: float
     duration: float = 30.0
-    control_rate: float = 50.0
+    control_rate: float = FIGURE6_CONTROL_RATE
 
     def __post_init__(self) -> None:
         if self.kind not in ("circle", "line"):
@@ -196,12 +229,28 @@ class ReproductionCase:
 def figure6_cases(angle_pairs: Sequence[tuple[float, float]] = ANGLE_PAIRS,
                   diameters: Sequence[float] = DIAMETERS,
                   slopes: Sequence[float] = LINE_SLOPES, duration: float = 30.0,
-                  control_rate: float = 50.0) -> list[ReproductionCase]:
+                  control_rate: float = FIGURE6_CONTROL_RATE) -> list[ReproductionCase]:
     """Every (angle pair, path) case of Figure 6: circles first, then lines, per pair."""
     return [ReproductionCase(b2, b3, kind, size, duration, control_rate)
             for b2, b3 in angle_pairs
             for kind, sizes in (("circle", diameters), ("line", slopes))
             for size in sizes]
+
+
+def convergence_statement(control_rate: float = FIGURE6_CONTROL_RATE) -> str:
+    """How far the Figure 6 numbers at ``control_rate`` [Hz] are from the continuous-time law.
+
+    Uses the row of ``FIGURE6_CONVERGENCE`` at that rate, or scales the nearest row as first
+    order (error proportional to 1 / rate).
+    """
+    rate = check_positive("control_rate", control_rate)
+    row = min(FIGURE6_CONVERGENCE, key=lambda entry: abs(math.log(entry["rate"] / rate)))
+    scale = row["rate"] / rate
+    parts = [f"{abs(row[key] - limit) * scale / limit:.1%} on {key}"
+             for key, limit in FIGURE6_LIMITS.items() if key != "settling_time"]
+    return (f"control at {rate:g} Hz (the report's: {REPORT_CONTROL_RATE:g} Hz); sampled-data "
+            f"error on the 10 m circle, the hardest case: {row['r_error'] * scale:.2g} rad/s on r "
+            f"(max over 30 s), " + ", ".join(parts))
 
 
 def run_case(case: ReproductionCase) -> SimulationResult:
@@ -250,8 +299,9 @@ def case_summary(result: SimulationResult, case: ReproductionCase, window: float
                  ) -> dict[str, float | bool | str | None]:
     """Numbers of one case.
 
-    Keys: ``actuation``, ``path``, ``converged`` (settled at |y1| < 1 cm), ``settling_time``
-    [s], ``y1_final`` [m] (largest |y1| over the last ``window`` s), ``r_final`` [rad/s],
+    Keys: ``actuation``, ``path``, ``control_rate`` [Hz], ``converged`` (settled at
+    |y1| < 1 cm), ``settling_time`` [s], ``y1_final`` [m] (largest |y1| over the last
+    ``window`` s), ``r_final`` [rad/s],
     ``r_variation`` (max - min of r over the last ``window`` s) [rad/s], ``r_mean`` over that
     window [rad/s], ``energy_drift`` (circles: max - min of :func:`heading_energy` over the
     last ``window`` s, divided by its mean magnitude plus its potential amplitude; None on
@@ -265,6 +315,7 @@ def case_summary(result: SimulationResult, case: ReproductionCase, window: float
     summary: dict[str, float | bool | str | None] = {
         "actuation": case.actuation_label,
         "path": case.path_label,
+        "control_rate": case.control_rate,
         "converged": bool(result.metrics["settled"]),
         "settling_time": result.metrics["settling_time"],
         "y1_final": float(np.abs(frame["y1"].to_numpy()[last]).max()),
@@ -317,7 +368,9 @@ def plot_yaw_rates(results: Sequence[SimulationResult], cases: Sequence[Reproduc
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     axes[-1, 0].set_xlabel("time t [s]")
-    fig.suptitle("Report Figure 6: the free yaw rate under law C (pinv-zeta, no limits)")
+    rates = sorted({case.control_rate for case in cases})
+    fig.suptitle("Report Figure 6: the free yaw rate under law C (pinv-zeta, no limits)\n"
+                 + "; ".join(convergence_statement(rate) for rate in rates), fontsize=9)
     return fig
 
 
