@@ -109,7 +109,7 @@ FIGURE6_CONTROL_RATE = 1000.0
 #: ``r_variation`` over the last 10 s [rad/s]. Measured with
 #: :func:`varact.interop.sampled_data_error` (notebook 10 shows how). The other two bearing
 #: pairs on that circle behave alike: at 1 kHz their r_mean and r_variation are within 2 % of
-#: the Richardson limits too (max |r - r_continuous| 0.11 and 0.3 rad/s).
+#: the Richardson limits too (max |r - r_continuous| about 0.12 and 0.3 rad/s).
 FIGURE6_CONVERGENCE = tuple(
     dict(zip(("rate", "r_error", "settling_time", "r_mean", "r_variation"), row, strict=True))
     for row in ((50.0, 2.448, 8.72, 4.802, 0.1737), (100.0, 1.301, 8.81, 3.550, 0.2384),
