@@ -161,3 +161,45 @@ def test_gains_from_specifications_refuse_what_the_law_cannot_do():
         gains_from_specs("C'", speed=1.0, course=(1.0, 0.5))
     with pytest.raises(ValueError, match="^law"):
         gains_from_specs("D", speed=1.0, course=1.0)
+
+
+VECTORED_PAIR = [1.0, 0.0, 0.0, 1.0]  # vectored_rov left with its antiparallel 45 deg pair
+
+
+@pytest.mark.parametrize("name", ["line", "circle R=10"])
+def test_vectoring_law_linearisation_is_stable_with_the_decoupled_closed_forms(name):
+    from varact.plant import vectored_rov
+
+    vehicle = vectored_rov()
+    path = LINE if name == "line" else Circle((0.0, 0.0), 10.0)
+    model = error_iosystem(vehicle, path, "auto", efficiency=VECTORED_PAIR)
+    assert model.mode == "vectoring"
+    linear = linearised_path_errors(vehicle, path, "auto", efficiency=VECTORED_PAIR)
+    found = _poles(linear)
+    print(f"vectoring, {name}: {np.round(found, 6)}")
+    assert np.all(found.real < 0)
+    if name == "line":
+        # the along-track error (-k_s) and the speed along the path (-k_v) decouple; the
+        # axis is along the wanted force (the drag: along the path), so theta_m = theta_c - a
+        assert model.equilibrium[4] == pytest.approx(-0.25 * math.pi, abs=1e-9)
+        _match([p for p in found if abs(p + 1.0) < 1e-4], [-1.0, -1.0], 1e-4)
+
+
+@pytest.mark.slow
+def test_vectoring_linearisation_predicts_the_nonlinear_error_response():
+    """No closed form for the coupled heading/velocity loops: check against the nonlinear loop."""
+    from varact.plant import vectored_rov
+
+    vehicle = vectored_rov()
+    model = error_iosystem(vehicle, LINE, "auto", efficiency=VECTORED_PAIR)
+    linear = linearised_path_errors(vehicle, LINE, "auto", efficiency=VECTORED_PAIR)
+    times = np.linspace(0.0, 10.0, 101)
+    offset = np.array([0.0, 0.01, 0.0, 0.0, 0.0, 0.0])  # 1 cm off the line
+    nonlinear = control.input_output_response(
+        model.system, times, 0.0, model.equilibrium + offset,
+        solve_ivp_kwargs={"method": "DOP853", "rtol": 1e-9, "atol": 1e-12})
+    predicted = control.initial_response(linear, times, offset)
+    deviation = nonlinear.outputs - model.equilibrium[:, None]
+    error = np.abs(deviation - predicted.outputs).max()
+    assert error < 1e-2 * np.abs(predicted.outputs).max()  # O(offset) relative: 3.5e-3
+    assert abs(deviation[1, -1]) < 1e-3 * 0.01  # converged

@@ -114,7 +114,8 @@ class ErrorModel:
     states
         Error-state labels.
     mode
-        The guidance mode the controller runs (``"C+orientation"``, ``"C"`` or ``"C'"``).
+        The guidance mode the controller runs (``"C+orientation"``, ``"C"``, ``"C'"`` or
+        ``"vectoring"``).
     equilibrium
         Steady following in error coordinates.
     curvature
@@ -175,13 +176,13 @@ def error_iosystem(vehicle: Vehicle, path: Any, law: Any = "auto",
     if mode in ("C", "C+orientation"):
         states, offset = C_ERRORS, _heading_offset(follower, point.heading, kappa)
         axis = 0.0
-    elif mode == "C'":
-        states, offset = C_PRIME_ERRORS, 0.0
+    elif mode in ("C'", "vectoring"):
+        states, offset = (C_PRIME_ERRORS if mode == "C'" else C_ERRORS), 0.0
         axis = follower.decision.forward_axis if follower.law == "auto" else \
             follower.forward_axis
     else:
         raise ValidationError("law", "a law with a linearisation here (C, C+orientation, "
-                              "C')", mode)
+                              "C', vectoring)", mode)
     ca, sa = math.cos(axis), math.sin(axis)
     inputs_d = np.asarray(d, dtype=float)
     prime = mode == "C'"
@@ -224,10 +225,12 @@ def error_iosystem(vehicle: Vehicle, path: Any, law: Any = "auto",
 
     system = control.nlsys(update, None, inputs=list(DISTURBANCE_NAMES), states=list(states),
                            outputs=list(states), name=f"path_errors_{mode}")
-    equilibrium = np.array([0.0, 0.0, 0.0, 0.0, 0.0, kappa * nu_ref])
+    equilibrium = np.array([0.0, 0.0, 0.0, 0.0, 0.0 if mode != "vectoring" else -axis,
+                            kappa * nu_ref])
     speed = nu_ref
-    if prime and kappa != 0.0:  # steady sway on a circle: solve for it
-        # free: lateral velocity and r; held: the path errors; zero: chi_dot, v_rho_dot
+    if (prime and kappa != 0.0) or mode == "vectoring":
+        # steady sway (C' on a circle) or heading (vectoring: the axis along the wanted force)
+        # free: the fifth state and r; held: the path errors; zero: chi_dot and its rate
         with warnings.catch_warnings():  # 2 unknowns, 2 equations: python-control counts 8
             warnings.simplefilter("ignore", UserWarning)
             point_eq = control.find_operating_point(system, equilibrium, np.zeros(3),
@@ -237,9 +240,10 @@ def error_iosystem(vehicle: Vehicle, path: Any, law: Any = "auto",
         equilibrium = np.asarray(point_eq.states, dtype=float)
         residual = np.abs(system.dynamics(0.0, equilibrium, np.zeros(3))).max()
         if residual > 1e-8:
-            raise ValidationError("path", "a circle on which law C' has a steady state",
-                                  f"no steady sway found (residual rate {residual:.3g})")
-        speed = math.hypot(nu_ref, equilibrium[4])
+            raise ValidationError("path", f"a path on which law {mode} has a steady state",
+                                  f"none found (residual rate {residual:.3g})")
+        if prime:
+            speed = math.hypot(nu_ref, equilibrium[4])
     return ErrorModel(system, tuple(states), mode, equilibrium, kappa, speed, loop, controller)
 
 
