@@ -372,6 +372,16 @@ class Controller:
                              {}, TaskValues(), False, False, StepTimings(elapsed, 0.0, elapsed),
                              message)
 
+    def to_iosystem(self, name: str = "controller"):
+        """Return this controller as a discrete-time ``control.nlsys`` at its control rate.
+
+        Inputs the state and the efficiency estimate, states the target arc length and the
+        previous command, outputs the forces: see :func:`varact.interop.controller_iosystem`.
+        """
+        from varact.interop.controller import controller_iosystem
+
+        return controller_iosystem(self, name)
+
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_workspace"] = None  # its arrays are views of each other: rebuilt at next step
