@@ -94,6 +94,17 @@ def h_ref(problem, factors=None):
     return max(float(curvature.min()), 1e-4 * float(curvature.max()))
 
 
+def l1_scale(problem):
+    """Scale of the L1 effort: the mean diagonal of the row-weighted task Hessian (scaled
+    forces), computed here independently (documented in formulation.py)."""
+    free = ~problem.lost
+    if not free.any():
+        return 1.0
+    Gs = problem.G[:, free] * problem.force_scale[free]
+    value = float(problem.row_weights @ (Gs**2).sum(axis=1)) / free.sum()
+    return value if value > 0 else 1.0
+
+
 def weighted_factors(problem, gamma):
     levels = {p: j for j, p in enumerate(problem.levels)}
     L = len(problem.levels)
@@ -114,7 +125,7 @@ def objective(problem, f, gamma, effort=EFFORT, factors=None):
     return float(
         rho @ (r * r)
         + mu * problem.effort_weight[free] @ (dx * dx)
-        + h_ref(problem) * problem.effort_linear[free] @ np.abs(f[free] / s[free])
+        + l1_scale(problem) * problem.effort_linear[free] @ np.abs(f[free] / s[free])
     )
 
 

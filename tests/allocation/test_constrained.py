@@ -209,7 +209,7 @@ def test_efficiency_effort_switches_weak_thruster_off():
 
 
 def test_linear_effort_matches_sign_enumeration():
-    from .helpers import h_ref
+    from .helpers import h_ref, l1_scale
 
     rng = np.random.default_rng(11)
     n = 4
@@ -238,7 +238,7 @@ def test_linear_effort_matches_sign_enumeration():
                 lo[i] = 0.0
             else:
                 hi[i] = 0.0
-            c[i] = signs[k] * h_ref(problem) * problem.effort_linear[i]
+            c[i] = signs[k] * l1_scale(problem) * problem.effort_linear[i]
         H = A.T @ A + mu * np.eye(n)
         b = A.T @ problem.target - 0.5 * c
         C = np.hstack([np.eye(n), -np.eye(n)])

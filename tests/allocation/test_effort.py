@@ -99,8 +99,11 @@ def test_dropping_a_level_does_not_soften_the_path():
     factors_alone = qp.factors(alone)
     qp_2 = al.get("qp")
     factors_two = qp_2.factors(with_level)
-    ratio_alone = al.formulation.effort_curvature(alone, factors_alone) / factors_alone[0]
-    ratio_two = al.formulation.effort_curvature(with_level, factors_two) / factors_two[0]
+    # in the units of the task (the QP rows are divided by 2**task_exponent, see problem.py)
+    ratio_alone = (al.formulation.effort_curvature(alone, factors_alone) / factors_alone[0]
+                   * 4.0**alone.task_exponent)
+    ratio_two = (al.formulation.effort_curvature(with_level, factors_two) / factors_two[0]
+                 * 4.0**with_level.task_exponent)
     assert ratio_alone == pytest.approx(ratio_two, rel=1e-12)
     for problem in (alone, with_level):
         error = np.abs(al.get("qp").allocate(problem).residual["path"]).max()
