@@ -46,7 +46,7 @@ def extreme_problem(factor):
 CONFIGURATIONS = [("wls", {})] + [
     (name, {"solver": solver})
     for name in ("qp", "hqp")
-    for solver in ("daqp", "quadprog", "proxsuite", "osqp", "clarabel")
+    for solver in ("daqp", "quadprog", "proxsuite", "proxqp", "osqp", "clarabel")
     if solver in al.available_backends()
 ]
 
