@@ -8,19 +8,25 @@ runs per second, speed-up over serial, and the executor's dead time per run:
 ``(elapsed x workers - sum of the runs' own wall times) / runs``, which is what the executor
 costs per run (start-up, pickling, scheduling, idle tail), and is less sensitive than the
 elapsed time to other load on the machine. The Dask overhead is the elapsed time against the
-local processes'. The LocalCluster's start-up and its workers' first import of varact are
-timed apart (a long campaign pays them once). All stores must hold the same numbers.
+local processes'. CPU per run is the CPU time of this process and all its descendants (the
+workers, the Dask scheduler and nannies) over the campaign, per run: what each executor costs
+in computing, whatever else the machine runs. The LocalCluster's start-up and its workers'
+first import of varact are timed apart (a long campaign pays them once). All stores must
+hold the same numbers.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+import psutil
 
 from varact.sim.campaign import TIMING_METRICS
 from varact.sim.executors import dask_client
@@ -48,13 +54,27 @@ def make_sweep(runs: int, duration: float):
     return parse_sweep(data, "bench_sweep.py")
 
 
+def cpu_seconds() -> float:
+    """CPU time [s] of this process, its reaped children and its living descendants."""
+    total = 0.0
+    for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN):
+        usage = resource.getrusage(who)
+        total += usage.ru_utime + usage.ru_stime
+    for child in psutil.Process().children(recursive=True):
+        with contextlib.suppress(psutil.Error):
+            times = child.cpu_times()
+            total += times.user + times.system
+    return total
+
+
 def timed(sweep, store: Path, **executor) -> dict:
+    cpu = cpu_seconds()
     started = time.perf_counter()
     outcome = run_sweep(sweep, store, **executor)
     elapsed = time.perf_counter() - started
     assert outcome.ran == outcome.total and outcome.failed == 0, outcome
     return {"elapsed": elapsed, "work": float(outcome.frame["wall_time"].sum()),
-            "frame": outcome.frame}
+            "cpu": cpu_seconds() - cpu, "frame": outcome.frame}
 
 
 def same_numbers(a, b) -> bool:
@@ -107,15 +127,18 @@ def main() -> None:
         f"{load_after[0]:.1f} (other work on the machine slows every row).",
         "",
         "| executor | elapsed [s] | runs/s | speed-up vs serial | dead time per run [ms] | "
-        "vs local processes |",
-        "|---|---:|---:|---:|---:|---:|",
+        "elapsed vs local processes | CPU per run [ms] | CPU vs local processes |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
+    cpu_processes = rows[names[1]]["cpu"]
     for name, row in rows.items():
         workers = 1 if name == "serial" else args.workers
         dead = (row["elapsed"] * workers - row["work"]) / args.runs * 1e3
         versus = "" if name == "serial" else f"{(row['elapsed'] / processes - 1) * 100:+.1f} %"
+        cpu_versus = "" if name == "serial" else f"{(row['cpu'] / cpu_processes - 1) * 100:+.1f} %"
         lines.append(f"| {name} | {row['elapsed']:.2f} | {args.runs / row['elapsed']:.1f} | "
-                     f"{serial / row['elapsed']:.2f}x | {dead:.1f} | {versus} |")
+                     f"{serial / row['elapsed']:.2f}x | {dead:.1f} | {versus} | "
+                     f"{row['cpu'] / args.runs * 1e3:.1f} | {cpu_versus} |")
     lines += ["", f"Dask LocalCluster start-up {cluster_start:.1f} s, its workers' first runs "
               f"(importing varact) {warm_up:.1f} s: not in the Dask row.",
               f"Mean run wall time inside the executor: serial "
