@@ -154,8 +154,13 @@ def solve_staged(
             # target: ask directly whether the level's band at its target is feasible
             both = rows if hard is None else np.concatenate((hard, rows))
             wanted = target if goals is None else np.concatenate((goals, target))
-            direct = run(timed(lambda both=both, wanted=wanted, j=j: _band_qp(
-                problem, both, wanted, band, lo_x, hi_x, f"level {j} at its target")))
+            qp = timed(lambda both=both, wanted=wanted, j=j: _band_qp(
+                problem, both, wanted, band, lo_x, hi_x, f"level {j} at its target"))
+            direct = run(qp)
+            second = getattr(run, "second_opinion", None)
+            if not direct.ok and second is not None:
+                # an active-set solver can call this degenerate, feasible QP infeasible
+                direct = second(qp)
             if direct.ok and np.abs(problem.Gn[rows] @ direct.x - target).max() <= attained_tol:
                 attained = True
                 x_last = direct.x
