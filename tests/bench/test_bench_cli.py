@@ -16,10 +16,15 @@ from varact import cli
     (["bench", "--solvers", "daqpp"], "daqpp"),
     (["bench", "--allocators", ""], "--allocators"),
     (["bench", "--steps", "0"], "--steps"),
-    (["bench", "--output", "/no/such/folder/table.md"], "--output"),
+    (["bench", "--output", "{missing}/table.md"], "--output"),
 ])
-def test_unknown_names_are_refused_before_anything_runs(argv, named, capsys):
-    assert cli.main(argv) == 2
+def test_unknown_names_are_refused_before_anything_runs(argv, named, capsys, tmp_path):
+    argv = [part.format(missing=tmp_path / "missing") for part in argv]
+    try:
+        status = cli.main(argv)
+    except SystemExit as stop:  # argparse refuses bad --allocators names while parsing
+        status = stop.code
+    assert status == 2
     captured = capsys.readouterr()
     assert named in captured.err and "Traceback" not in captured.err
     assert captured.out == ""  # nothing was timed

@@ -54,9 +54,10 @@ def _names(values: list[str] | None) -> list[str] | None:
 def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--full", action="store_true",
                         help="every allocator, backend and problem shape (several minutes)")
-    parser.add_argument("--allocators", nargs="+", metavar="NAME",
-                        help="allocators of the --full table and the closed loop, comma- or "
-                             "space-separated (default: every built-in)")
+    from varact.commands._common import add_allocators_argument
+
+    add_allocators_argument(parser, help="allocators of the --full table and the closed loop, "
+                            "comma- or space-separated (default: every built-in)")
     parser.add_argument("--solvers", nargs="+", metavar="NAME",
                         help="QP backends of the --full table (default: every installed one)")
     parser.add_argument("--steps", type=int, default=1500,
