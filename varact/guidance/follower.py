@@ -8,11 +8,17 @@ direction) it uses :class:`LawVectoring` on the same axis: mode ``"vectoring"``.
 
 Mode ``"none"`` only when nothing can be steered (no force, or every push tied to the same
 moment). The follower then returns the *safe stop* tasks (law ``"none"``, never an empty stack
-while some thruster works): ``slow-down`` ``(u_dot, v_dot) = -k_stop (u, v)`` and ``hold-heading``
+while some thruster works): ``slow-down`` ``(u_dot, v_dot) = -k_stop (u, v) + r (v, -u)`` (a
+force opposing the velocity; ``r (v, -u)`` is the body-frame rate of a velocity that only
+turns with the body) and ``hold-heading``
 ``r_dot = k0 wrap(theta_hold - theta) - k1 r`` (``theta_hold``: the heading when "none" was
-entered), both at priority 1 and weighted by ``1 / scale^2`` (``k_stop U``, ``k0 pi``), so
-the allocator does what the remaining thruster can to stop and not spin, within its rate limits
-(the allocation problem carries them). With no working thruster at all the stack is empty. A
+entered), weighted by ``1 / scale^2`` (``k_stop U``, ``k0 pi``). ``slow-down`` is at priority 1:
+for a body without damping or added-mass coupling the force an exact allocator then gives is
+the projection of ``-k_stop m (u, v)`` on what the thrusters can do, so
+``d|nu|^2/dt = -2 k_stop (e . nu)^2 <= 0`` (``e`` the attainable direction): the vehicle never
+speeds up (damping only helps). ``hold-heading`` (priority 2) uses what is left, so the
+heading is held when the thrusters allow it. Everything within the rate limits (the allocation
+problem carries them). With no working thruster at all the stack is empty. A
 closed loop that sees ``"none"`` knows the path is not being followed (``varact run`` exits with
 status 3).
 
@@ -260,9 +266,9 @@ class PathFollower:
         r_dot = k0 * wrap_angle(self._hold_heading - theta) - k1 * r
         tasks = (
             Task._trusted("slow-down", np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
-                          np.array([-self.k_stop * u, -self.k_stop * v]), 1,
+                          np.array([-self.k_stop * u + r * v, -self.k_stop * v - r * u]), 1,
                           1.0 / speed_scale ** 2),
-            Task._trusted("hold-heading", np.array([[0.0, 0.0, 1.0]]), np.array([r_dot]), 1,
+            Task._trusted("hold-heading", np.array([[0.0, 0.0, 1.0]]), np.array([r_dot]), 2,
                           1.0 / heading_scale ** 2),
         )
         return TaskStack(tasks, "none", errors, False, info)
