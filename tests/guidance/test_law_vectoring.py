@@ -149,7 +149,8 @@ def test_vectored_rov_losing_a_pair_keeps_following(path, start):
 
     Band (docs/laws-vectoring.md): |y1| = eps |F_d| / ((m k_v + d) U theta_a k_delta) = 0.23 eps
     m on this circle for a relative thrust-task residual eps; the default weighted qp's effort
-    trade-off gives eps ~ 5e-4. We allow eps up to 1 %: 2 mm after the transient.
+    trade-off gives eps ~ 1.2e-3 (2.7e-4 m measured). We allow eps up to 1 %: 2 mm after the
+    transient.
     """
     from varact.plant.efficiency import StepEfficiency
     from varact.sim import simulate
