@@ -107,13 +107,20 @@ def test_reset_reproduces_a_run_and_controllers_do_not_share_state():
     np.testing.assert_allclose(together, alone[0], rtol=0, atol=1e-12)
 
 
-def test_rank_one_actuation_ramps_down_with_no_task():
+def test_rank_one_actuation_falls_back_to_the_safe_stop():
+    # one propeller left: nothing can be steered, so mode "none" slows the vehicle down (the
+    # commanded forces never speed it up) and holds the heading as far as it can
     vehicle = twin_propeller()
     controller = Controller(vehicle, Circle((0.0, 0.0), 10.0), "qp")
     d = np.array([1.0, 0.0])
     out = controller.step(0.0, START, d)
-    assert out.law == "none" and out.status == "no-task" and np.isfinite(out.forces).all()
-    assert len(out.tasks) == 0
+    assert out.law == "none" and np.isfinite(out.forces).all()
+    assert "slow-down" in out.tasks.names
+    for k in range(1, 21):  # ramping within the rate limits, the surge never accelerates
+        rates = vehicle.derivative(0.0, START, out.forces, d)
+        assert rates[3] < 0.0
+        out = controller.step(0.01 * k, START, d)
+    assert out.forces[1] == 0.0  # the lost propeller is not commanded
 
 
 def test_bad_inputs_are_refused_with_the_parameter_named():
