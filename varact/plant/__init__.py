@@ -9,6 +9,8 @@ from varact.plant.actuation import (
     effective_actuation_matrix,
 )
 from varact.plant.actuator import ActuatorModel, ActuatorOutput
+from varact.plant.current import CallableCurrent, ConstantCurrent, CurrentField, body_current
+from varact.plant.disturbance import Disturbance, SinusoidalDisturbance, StateNoise
 from varact.plant.dynamics import Dynamics, Fossen3DOF, LapierreAUV, RigidBody
 from varact.plant.efficiency import (
     CallableEfficiency,
@@ -29,8 +31,12 @@ __all__ = [
     "STATE_NAMES",
     "ActuatorModel",
     "ActuatorOutput",
+    "CallableCurrent",
     "CallableEfficiency",
+    "ConstantCurrent",
     "ConstantEfficiency",
+    "CurrentField",
+    "Disturbance",
     "Dynamics",
     "EfficiencyEvent",
     "EfficiencySchedule",
@@ -38,12 +44,15 @@ __all__ = [
     "LapierreAUV",
     "RampEfficiency",
     "RigidBody",
+    "SinusoidalDisturbance",
     "SpeedDependentEfficiency",
+    "StateNoise",
     "StepEfficiency",
     "Thruster",
     "Vehicle",
     "VehicleEfficiency",
     "actuation_matrix",
+    "body_current",
     "check_efficiency",
     "crab3",
     "effective_actuation_matrix",

@@ -12,6 +12,8 @@ from varact._validation import as_finite_array, check_positive
 from varact.errors import ValidationError
 from varact.plant.actuation import actuation_matrix, check_efficiency
 from varact.plant.actuator import ActuatorModel
+from varact.plant.current import ConstantCurrent, CurrentField, body_current
+from varact.plant.disturbance import Disturbance, StateNoise
 from varact.plant.dynamics.base import Dynamics
 from varact.plant.efficiency import VehicleEfficiency
 from varact.plant.integrators import integrate
@@ -43,6 +45,17 @@ class Vehicle:
         mapping/sequence accepted by its constructor.
     name
         Optional label.
+    current
+        Optional :class:`~varact.plant.current.CurrentField` (or ``(V_x, V_y)`` [m/s] for a
+        constant one). The state keeps the velocity over ground, so the kinematics are
+        unchanged; the fluid terms act on ``nu_r = nu - nu_c`` (Fossen's relative-velocity
+        form, :meth:`~varact.plant.dynamics.Dynamics.bias_in_current`). ``None`` (default)
+        runs exactly the still-water arithmetic.
+    disturbance
+        Optional :class:`~varact.plant.disturbance.Disturbance`, a force added to ``tau``.
+    state_noise
+        Optional :class:`~varact.plant.disturbance.StateNoise`, applied by
+        :meth:`measured_state` (what a loop hands to its controller), never to the plant.
     """
 
     def __init__(
@@ -51,6 +64,9 @@ class Vehicle:
         dynamics: Dynamics,
         efficiency: VehicleEfficiency | dict | Sequence | None = None,
         name: str | None = None,
+        current: CurrentField | ArrayLike | None = None,
+        disturbance: Disturbance | None = None,
+        state_noise: StateNoise | None = None,
     ):
         self.geometry = actuation_matrix(thrusters)
         self.geometry.setflags(write=False)
@@ -73,6 +89,20 @@ class Vehicle:
         self.dead_zones = self.actuator.dead_zones
         self.rate_limits = self.actuator.rate_limits
         self.name = name
+        if current is not None and not isinstance(current, CurrentField):
+            current = ConstantCurrent(current)
+        if current is not None and not dynamics.supports_current:
+            raise ValidationError("current", "a dynamics model that separates rigid-body and "
+                                  "fluid terms (added_mass_matrix set)", repr(dynamics))
+        self.current: CurrentField | None = current
+        if disturbance is not None and not isinstance(disturbance, Disturbance):
+            raise ValidationError("disturbance", "a varact.plant.disturbance.Disturbance",
+                                  disturbance)
+        self.disturbance = disturbance
+        if state_noise is not None and not isinstance(state_noise, StateNoise):
+            raise ValidationError("state_noise", "a varact.plant.disturbance.StateNoise",
+                                  state_noise)
+        self.state_noise = state_noise
 
     @property
     def thruster_names(self) -> list[str]:
@@ -81,7 +111,36 @@ class Vehicle:
 
     def with_efficiency(self, efficiency: VehicleEfficiency | dict | Sequence) -> Vehicle:
         """Return the same vehicle with another efficiency schedule."""
-        return Vehicle(self.thrusters, self.dynamics, efficiency, self.name)
+        return Vehicle(self.thrusters, self.dynamics, efficiency, self.name,
+                       current=self.current, disturbance=self.disturbance,
+                       state_noise=self.state_noise)
+
+    def with_environment(
+        self,
+        current: CurrentField | ArrayLike | None = None,
+        disturbance: Disturbance | None = None,
+        state_noise: StateNoise | None = None,
+    ) -> Vehicle:
+        """Return the same vehicle in another environment (``None`` removes an item)."""
+        return Vehicle(self.thrusters, self.dynamics, self.efficiency, self.name,
+                       current=current, disturbance=disturbance, state_noise=state_noise)
+
+    def measured_state(self, t: float, state: ArrayLike) -> NDArray[np.float64]:
+        """Return the state a controller sees at ``t``: ``state`` plus the state noise, if any.
+
+        Without ``state_noise`` this is ``state`` itself (no copy).
+        """
+        if self.state_noise is None:
+            return state  # type: ignore[return-value]
+        return self.state_noise.apply(t, state)
+
+    def body_current(
+        self, t: float, state: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Return the body-frame current ``nu_c`` and its rate (zeros without a current)."""
+        if self.current is None:
+            return np.zeros(3), np.zeros(3)
+        return body_current(self.current, t, np.asarray(state, dtype=float))
 
     def check_state(self, state: ArrayLike, name: str = "state") -> NDArray[np.float64]:
         """Return ``state`` as a finite (6,) array ``[x, y, theta_m, u, v, r]``."""
@@ -113,12 +172,19 @@ class Vehicle:
     ) -> NDArray[np.float64]:
         """Return the state derivative for thrust ``forces`` [N] (before efficiency).
 
-        The efficiency is evaluated at ``(t, state)`` unless given.
+        The efficiency is evaluated at ``(t, state)`` unless given. A disturbance adds to
+        ``tau``; a current changes the fluid terms (see the class docstring).
         """
         x, y, theta, u, v, r = state
         d = self.efficiency(t, state) if efficiency is None else efficiency
         tau = self.geometry @ (d * forces)
-        nu_dot = self.dynamics.accelerations(state, tau)
+        if self.disturbance is not None:
+            tau = tau + self.disturbance.force(t, state)
+        if self.current is None:
+            nu_dot = self.dynamics.accelerations(state, tau)
+        else:
+            nu_c, nu_c_dot = body_current(self.current, t, state)
+            nu_dot = self.dynamics.accelerations_in_current(state, tau, nu_c, nu_c_dot)
         c, s = math.cos(theta), math.sin(theta)
         return np.array([c * u - s * v, s * u + c * v, r, nu_dot[0], nu_dot[1], nu_dot[2]])
 

@@ -54,6 +54,48 @@ class Dynamics(ABC):
         """Return the body accelerations ``M^-1 (tau - n(nu))`` [m/s^2, m/s^2, rad/s^2]."""
         return self.M_inv @ (np.asarray(tau, dtype=float) - self.bias(state))
 
+    #: added-mass matrix ``M_A`` (3 x 3), part of ``M``; ``None`` when the model does not
+    #: separate its rigid-body and fluid terms (then it cannot be run in a current)
+    added_mass_matrix: NDArray[np.float64] | None = None
+
+    @property
+    def supports_current(self) -> bool:
+        """Whether the model separates rigid-body and fluid terms, as a current needs."""
+        return self.added_mass_matrix is not None
+
+    def rigid_body_bias(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return the rigid-body Coriolis part of ``n`` at the velocity over ground ``nu``."""
+        raise NotImplementedError(f"{type(self).__name__} does not separate rigid-body terms")
+
+    def fluid_bias(self, nu_r: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return the fluid part of ``n`` (added-mass Coriolis, damping) at relative velocity."""
+        raise NotImplementedError(f"{type(self).__name__} does not separate fluid terms")
+
+    def bias_in_current(
+        self, state: ArrayLike, nu_c: NDArray[np.float64], nu_c_dot: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Return the bias in a current, Fossen's relative-velocity form [N, N, N m].
+
+        ``M_RB nu_dot + C_RB(nu) nu + M_A nu_r_dot + C_A(nu_r) nu_r + D(nu_r) nu_r = tau`` with
+        ``nu_r = nu - nu_c`` gives ``M nu_dot + n_c = tau`` where
+        ``n_c = C_RB(nu) nu + [C_A(nu_r) nu_r + D(nu_r) nu_r] - M_A nu_c_dot``.
+        ``nu_c`` (3,) is the body-frame current [m/s, m/s, 0] and ``nu_c_dot`` its rate
+        [m/s^2, m/s^2, 0] (see :func:`varact.plant.current.body_current`).
+        """
+        if self.added_mass_matrix is None:
+            raise NotImplementedError(f"{type(self).__name__} cannot be run in a current")
+        nu = np.asarray(velocity_of(state), dtype=float)
+        return (self.rigid_body_bias(nu) + self.fluid_bias(nu - nu_c)
+                - self.added_mass_matrix @ nu_c_dot)
+
+    def accelerations_in_current(
+        self, state: ArrayLike, tau: ArrayLike, nu_c: NDArray[np.float64],
+        nu_c_dot: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """Return ``M^-1 (tau - n_c)`` [m/s^2, m/s^2, rad/s^2]; see :meth:`bias_in_current`."""
+        return self.M_inv @ (np.asarray(tau, dtype=float)
+                             - self.bias_in_current(state, nu_c, nu_c_dot))
+
     @property
     def has_preferential_direction(self) -> bool:
         """Whether sway is harder than surge (needed by law C'); see subclasses."""

@@ -98,6 +98,8 @@ class Fossen3DOF(Dynamics):
         self._set_inertia(total)
         # The Coriolis vector uses the symmetric part of M (Fossen's construction).
         self._coriolis_M = 0.5 * (total + total.T)
+        self._coriolis_added_mass = 0.5 * (self.added_mass + self.added_mass.T)
+        self.added_mass_matrix = self.added_mass
 
     @property
     def has_preferential_direction(self) -> bool:
@@ -110,6 +112,20 @@ class Fossen3DOF(Dynamics):
         n = self.linear_damping @ nu + self.quadratic_damping @ (np.abs(nu) * nu)
         if self.coriolis:
             n = n + coriolis_bias(self._coriolis_M, nu)
+        return n
+
+    def rigid_body_bias(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return ``C_RB(nu) nu`` (zero when ``coriolis`` is off)."""
+        if not self.coriolis:
+            return np.zeros(3)
+        return coriolis_bias(self.rigid_body_mass, np.asarray(nu, dtype=float))
+
+    def fluid_bias(self, nu_r: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return ``C_A(nu_r) nu_r + D_L nu_r + D_Q (|nu_r| * nu_r)``."""
+        nu_r = np.asarray(nu_r, dtype=float)
+        n = self.linear_damping @ nu_r + self.quadratic_damping @ (np.abs(nu_r) * nu_r)
+        if self.coriolis:
+            n = n + coriolis_bias(self._coriolis_added_mass, nu_r)
         return n
 
     def bias_jacobian(self, state: ArrayLike) -> NDArray[np.float64]:

@@ -85,6 +85,7 @@ class LapierreAUV(Dynamics):
                 raise ValidationError(name, "a positive effective inertia", value,
                                       "Added-mass derivatives are normally negative.")
         self._set_inertia(np.diag([self.m_u, self.m_v, self.m_r]))
+        self.added_mass_matrix = np.diag([-self.X_udot, -self.Y_vdot, -self.N_rdot])
 
     @property
     def has_preferential_direction(self) -> bool:
@@ -99,6 +100,31 @@ class LapierreAUV(Dynamics):
         n_r = -self.N_v * u * v - self.N_vv * v * abs(v) - self.N_r * u * r
         if self.cross_terms:
             n_u -= self.m_v * v * r
+            n_r += (self.m_v - self.m_u) * u * v
+        return np.array([n_u, n_v, n_r])
+
+    def rigid_body_bias(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return the rigid-body Coriolis part of ``n``: ``(-m v r, m u r, 0)``.
+
+        ``-m v r`` only with ``cross_terms`` (the paper leaves it out).
+        """
+        u, v, r = nu
+        n_u = -self.mass * v * r if self.cross_terms else 0.0
+        return np.array([n_u, self.mass * u * r, 0.0])
+
+    def fluid_bias(self, nu_r: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return the fluid part of ``n`` at the relative velocity ``nu_r``.
+
+        Damping, the ``-Y_r u r`` part of ``m_ur u r`` and, with ``cross_terms``, the
+        added-mass terms ``Y_vdot v r`` (surge) and ``(X_udot - Y_vdot) u v`` (Munk moment).
+        With ``nu_r = nu``, ``rigid_body_bias + fluid_bias`` is :meth:`bias`.
+        """
+        u, v, r = nu_r
+        n_u = -self.X_uu * u * abs(u) - self.X_vv * v * v
+        n_v = -self.Y_v * u * v - self.Y_vv * v * abs(v) - self.Y_r * u * r
+        n_r = -self.N_v * u * v - self.N_vv * v * abs(v) - self.N_r * u * r
+        if self.cross_terms:
+            n_u += self.Y_vdot * v * r
             n_r += (self.m_v - self.m_u) * u * v
         return np.array([n_u, n_v, n_r])
 

@@ -29,12 +29,25 @@ class RigidBody(Dynamics):
         self.mass = check_positive("mass", mass)
         self.inertia = check_positive("inertia", inertia)
         self._set_inertia(np.diag([self.mass, self.mass, self.inertia]))
+        self.added_mass_matrix = np.zeros((3, 3))
 
     def bias(self, state: ArrayLike) -> NDArray[np.float64]:
         """Return ``(-m r v, m r u, 0)``."""
         u, v, r = velocity_of(state)
         m = self.mass
         return np.array([-m * r * v, m * r * u, 0.0])
+
+    def rigid_body_bias(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return ``(-m r v, m r u, 0)``: all of ``n`` is rigid-body."""
+        return self.bias(nu)
+
+    def fluid_bias(self, nu_r: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return zero: no fluid forces, so a current has no effect on this body.
+
+        The state holds the velocity over ground, so the kinematics do not see the current
+        either: a frictionless body moves exactly as in still water.
+        """
+        return np.zeros(3)
 
     def bias_jacobian(self, state: ArrayLike) -> NDArray[np.float64]:
         """Return ``d n / d(u, v, r)``."""
