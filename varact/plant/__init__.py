@@ -11,7 +11,13 @@ from varact.plant.actuation import (
 from varact.plant.actuator import ActuatorModel, ActuatorOutput
 from varact.plant.current import CallableCurrent, ConstantCurrent, CurrentField, body_current
 from varact.plant.disturbance import Disturbance, SinusoidalDisturbance, StateNoise
-from varact.plant.dynamics import Dynamics, Fossen3DOF, LapierreAUV, RigidBody
+from varact.plant.dynamics import (
+    Dynamics,
+    Fossen3DOF,
+    KnownCurrentModel,
+    LapierreAUV,
+    RigidBody,
+)
 from varact.plant.efficiency import (
     CallableEfficiency,
     ConstantEfficiency,
@@ -41,6 +47,7 @@ __all__ = [
     "EfficiencyEvent",
     "EfficiencySchedule",
     "Fossen3DOF",
+    "KnownCurrentModel",
     "LapierreAUV",
     "RampEfficiency",
     "RigidBody",

@@ -67,6 +67,10 @@ class Dynamics(ABC):
         """Return the rigid-body Coriolis part of ``n`` at the velocity over ground ``nu``."""
         raise NotImplementedError(f"{type(self).__name__} does not separate rigid-body terms")
 
+    def rigid_body_bias_jacobian(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return ``d rigid_body_bias / d nu`` (3 x 3)."""
+        raise NotImplementedError(f"{type(self).__name__} does not separate rigid-body terms")
+
     def fluid_bias(self, nu_r: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return the fluid part of ``n`` (added-mass Coriolis, damping) at relative velocity."""
         raise NotImplementedError(f"{type(self).__name__} does not separate fluid terms")

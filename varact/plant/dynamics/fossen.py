@@ -120,6 +120,12 @@ class Fossen3DOF(Dynamics):
             return np.zeros(3)
         return coriolis_bias(self.rigid_body_mass, np.asarray(nu, dtype=float))
 
+    def rigid_body_bias_jacobian(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return ``d (C_RB(nu) nu) / d nu``."""
+        if not self.coriolis:
+            return np.zeros((3, 3))
+        return coriolis_bias_jacobian(self.rigid_body_mass, np.asarray(nu, dtype=float))
+
     def fluid_bias(self, nu_r: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return ``C_A(nu_r) nu_r + D_L nu_r + D_Q (|nu_r| * nu_r)``."""
         nu_r = np.asarray(nu_r, dtype=float)

@@ -112,6 +112,13 @@ class LapierreAUV(Dynamics):
         n_u = -self.mass * v * r if self.cross_terms else 0.0
         return np.array([n_u, self.mass * u * r, 0.0])
 
+    def rigid_body_bias_jacobian(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return ``d rigid_body_bias / d nu``."""
+        u, v, r = nu
+        m = self.mass
+        first = [0.0, -m * r, -m * v] if self.cross_terms else [0.0, 0.0, 0.0]
+        return np.array([first, [m * r, 0.0, m * u], [0.0, 0.0, 0.0]])
+
     def fluid_bias(self, nu_r: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return the fluid part of ``n`` at the relative velocity ``nu_r``.
 

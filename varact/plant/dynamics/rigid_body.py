@@ -41,6 +41,10 @@ class RigidBody(Dynamics):
         """Return ``(-m r v, m r u, 0)``: all of ``n`` is rigid-body."""
         return self.bias(nu)
 
+    def rigid_body_bias_jacobian(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return ``d rigid_body_bias / d nu``: the whole :meth:`bias_jacobian`."""
+        return self.bias_jacobian(nu)
+
     def fluid_bias(self, nu_r: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return zero: no fluid forces, so a current has no effect on this body.
 
