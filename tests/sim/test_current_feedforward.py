@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from varact.errors import ValidationError
-from varact.guidance import FixedHeading, Line, PathFollower
+from varact.guidance import Circle, FixedHeading, Line, PathFollower
 from varact.plant import (
     CallableCurrent,
     ConstantCurrent,
@@ -65,6 +65,44 @@ def test_known_current_model_bias_is_the_plant_bias_and_its_jacobian_is_right(dy
             for e in np.eye(6)[3:]])
         scale = max(1.0, np.abs(numeric).max())
         np.testing.assert_allclose(model.bias_jacobian(state), numeric, atol=1e-6 * scale)
+
+
+@pytest.mark.parametrize("dynamics", [LapierreAUV(cross_terms=True), twin_propeller().dynamics])
+def test_known_current_model_heading_derivative_against_finite_differences(dynamics):
+    model = KnownCurrentModel(dynamics, ConstantCurrent.from_speed(0.4, 0.7))
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        state = np.concatenate([rng.uniform(-9, 9, 2), rng.uniform(-3, 3, 1),
+                                rng.uniform(-1.5, 1.5, 3)])
+        h = 1e-6
+        step = np.zeros(6)
+        step[2] = h
+        numeric = (model.bias(state + step) - model.bias(state - step)) / (2 * h)
+        scale = max(1.0, np.abs(numeric).max())
+        np.testing.assert_allclose(model.bias_heading_derivative(state), numeric,
+                                   atol=1e-6 * scale)
+
+
+def _steady_cross_track_c_prime(vehicle, path, start):
+    follower = PathFollower(path, vehicle.dynamics, law="C'")
+    result = simulate(vehicle, None, follower, "hqp", initial_state=start, duration=90.0,
+                      control_rate=20.0)
+    return np.abs(result.timeseries["y1"].to_numpy()[-200:]).max()  # the last 10 s
+
+
+@pytest.mark.parametrize(("path", "start", "plain_offset", "bound"), [
+    (Line((0, 0), (300, 0)), [0, 0, 0, 1, 0, 0], 0.5, 1e-6),  # measured 0.68 m, 1.0e-8 m
+    (Circle((0, 0), 20.0), [0, -20, 0, 1, 0, 0], 0.2, 1e-4),  # measured 0.27 m, 1.0e-5 m
+])
+def test_known_current_feed_forward_with_law_c_prime(path, start, plain_offset, bound):
+    """The twin-propeller vehicle crabs into the current; C' needs the bias's heading rate."""
+    still = twin_propeller()
+    plain = _steady_cross_track_c_prime(still.with_environment(current=CROSS), path, start)
+    fed_forward = Vehicle(still.thrusters, KnownCurrentModel(still.dynamics, CROSS),
+                          current=CROSS)
+    corrected = _steady_cross_track_c_prime(fed_forward, path, start)
+    assert plain > plain_offset
+    assert corrected < bound
 
 
 def test_known_current_model_input_is_checked():

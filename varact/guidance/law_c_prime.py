@@ -109,8 +109,11 @@ class ForwardTurnModel:
         nu_dot_0 = E_inv @ np.array([forward_acceleration, 0.0, -float(self.w @ bias)])
         nu_dot_1 = E_inv[:, 1]
         lateral_jacobian = self.w @ jacobian
-        uv_dd_0 = self._uv_from_task @ np.array(
-            [forward_jerk, 0.0, -float(lateral_jacobian @ nu_dot_0)])
+        lateral_rate = float(lateral_jacobian @ nu_dot_0)
+        heading = getattr(self.dynamics, "bias_heading_derivative", None)
+        if heading is not None:  # a bias that turns with the heading (a known current)
+            lateral_rate += float(self.w @ heading(state)) * float(state[5])
+        uv_dd_0 = self._uv_from_task @ np.array([forward_jerk, 0.0, -lateral_rate])
         uv_dd_1 = self._uv_from_task[:, 2] * -float(lateral_jacobian @ nu_dot_1)
         return nu_dot_0, nu_dot_1, uv_dd_0, uv_dd_1
 

@@ -89,5 +89,22 @@ class KnownCurrentModel(Dynamics):
         jacobian[:, 2] -= self.added_mass_matrix @ np.array([nu_c[1], -nu_c[0], 0.0])
         return jacobian
 
+    def bias_heading_derivative(self, state: ArrayLike) -> NDArray[np.float64]:
+        """Return ``d bias / d theta_m`` at fixed ``(u, v, r)`` [N/rad, N/rad, N m/rad].
+
+        The current turns in the body frame with the heading: ``d nu_c / d theta =
+        (v_c, -u_c, 0)`` and ``d nu_c_dot / d theta = (-r u_c, -r v_c, 0)``. Along the motion
+        ``d bias / dt = bias_jacobian @ nu_dot + bias_heading_derivative * r``.
+        """
+        state = self._state(state)
+        nu = state[3:6]
+        nu_c, _ = body_current(self.current, 0.0, state)
+        nu_r = nu - nu_c
+        u_c, v_c, r = nu_c[0], nu_c[1], nu[2]
+        fluid_jacobian = (self.inner.bias_jacobian(nu_r)
+                          - self.inner.rigid_body_bias_jacobian(nu_r))
+        return (-fluid_jacobian @ np.array([v_c, -u_c, 0.0])
+                - self.added_mass_matrix @ np.array([-r * u_c, -r * v_c, 0.0]))
+
     def __repr__(self) -> str:
         return f"KnownCurrentModel({self.inner!r}, {self.current!r})"
