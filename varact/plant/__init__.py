@@ -9,7 +9,15 @@ from varact.plant.actuation import (
     effective_actuation_matrix,
 )
 from varact.plant.actuator import ActuatorModel, ActuatorOutput
-from varact.plant.dynamics import Dynamics, Fossen3DOF, LapierreAUV, RigidBody
+from varact.plant.current import CallableCurrent, ConstantCurrent, CurrentField, body_current
+from varact.plant.disturbance import Disturbance, SinusoidalDisturbance, StateNoise
+from varact.plant.dynamics import (
+    Dynamics,
+    Fossen3DOF,
+    KnownCurrentModel,
+    LapierreAUV,
+    RigidBody,
+)
 from varact.plant.efficiency import (
     CallableEfficiency,
     ConstantEfficiency,
@@ -37,22 +45,30 @@ __all__ = [
     "STATE_NAMES",
     "ActuatorModel",
     "ActuatorOutput",
+    "CallableCurrent",
     "CallableEfficiency",
+    "ConstantCurrent",
     "ConstantEfficiency",
+    "CurrentField",
+    "Disturbance",
     "Dynamics",
     "EfficiencyEvent",
     "EfficiencySchedule",
     "Fossen3DOF",
+    "KnownCurrentModel",
     "LapierreAUV",
     "RampEfficiency",
     "SequenceEfficiency",
     "RigidBody",
+    "SinusoidalDisturbance",
     "SpeedDependentEfficiency",
+    "StateNoise",
     "StepEfficiency",
     "Thruster",
     "Vehicle",
     "VehicleEfficiency",
     "actuation_matrix",
+    "body_current",
     "check_efficiency",
     "crab3",
     "effective_actuation_matrix",
