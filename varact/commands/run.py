@@ -47,7 +47,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{scenario.name}: {scenario.description}".rstrip(": "))
         print(metrics_table({result.allocator: result.metrics}))
         for event in result.events:
-            print(f"  t = {event.time:8.2f} s  {event.kind:13s} {event.description}")
+            kind = result.event_kind_label(event)
+            print(f"  t = {event.time:8.2f} s  {kind:13s} {event.description}")
         written = write_run(result, staging, figures=not args.no_figures,
                             animation=args.animate)
     print(f"wrote {len(written)} files to {folder.target}")

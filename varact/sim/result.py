@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -119,3 +120,36 @@ class SimulationResult:
     def fault_times(self) -> list[float]:
         """Times of the fault events [s]."""
         return [event.time for event in self.events_of("fault")]
+
+    def efficiency_change(self, event: SimEvent) -> int:
+        """+1 if a fault event's thruster recovers after it, -1 if it weakens, 0 if unknown.
+
+        0 when it cannot be told (no thruster, no efficiency column, no change). Read from the
+        recorded efficiency: the last sample before the event against the last sample before
+        the thruster's next event (or the end of the run).
+        """
+        thruster = (event.data or {}).get("thruster")
+        if not isinstance(thruster, (int, np.integer)) or isinstance(thruster, bool):
+            return 0
+        column = efficiency_column(int(thruster))
+        if column not in self.timeseries.columns:
+            return 0
+        t = self.timeseries["t"].to_numpy(dtype=float)
+        d = self.timeseries[column].to_numpy(dtype=float)
+        if t.size == 0:
+            return 0
+        later = [e.time for e in self.events if e.kind == "fault" and e.time > event.time
+                 and (e.data or {}).get("thruster") == thruster]
+        end = min(later) if later else math.inf
+        before = d[max(0, int(np.searchsorted(t, event.time, side="left")) - 1)]
+        after_index = int(np.searchsorted(t, end, side="left")) - 1
+        after = d[min(max(after_index, 0), t.size - 1)]
+        if not (np.isfinite(before) and np.isfinite(after)) or abs(after - before) < 1e-9:
+            return 0
+        return 1 if after > before else -1
+
+    def event_kind_label(self, event: SimEvent) -> str:
+        """The event's kind in words: ``"recovery"`` for a fault that is a recovery."""
+        if event.kind == "fault" and self.efficiency_change(event) > 0:
+            return "recovery"
+        return event.kind

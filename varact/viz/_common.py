@@ -103,10 +103,9 @@ def thruster_name(vehicle: Any, index: int) -> str:
 def efficiency_change(event: SimEvent, result: SimulationResult | None) -> int:
     """+1 if the efficiency of the event's thruster rises after it (a recovery), -1 if it falls.
 
-    Read from the result's recorded efficiency: the last sample before the event against the
-    last sample before the thruster's next event (or the end of the run). 0 when it cannot
-    be told (no result, no thruster, no efficiency column, no change); a recorded ``value``
-    above 0.999 of a step with no result counts as a recovery.
+    Read from the result's recorded efficiency (:meth:`SimulationResult.efficiency_change`).
+    With no result, or no efficiency column, a recorded ``value`` above 0.999 of a step counts
+    as a recovery.
     """
     data = event.data or {}
     thruster = data.get("thruster")
@@ -115,19 +114,7 @@ def efficiency_change(event: SimEvent, result: SimulationResult | None) -> int:
     if result is None or efficiency_column(int(thruster)) not in result.timeseries.columns:
         value = data.get("value")
         return 1 if isinstance(value, (int, float)) and value >= 0.999 else 0
-    t = result.timeseries["t"].to_numpy(dtype=float)
-    d = result.timeseries[efficiency_column(int(thruster))].to_numpy(dtype=float)
-    if t.size == 0:
-        return 0
-    later = [e.time for e in result.events if e.kind == "fault" and e.time > event.time
-             and (e.data or {}).get("thruster") == thruster]
-    end = min(later) if later else math.inf
-    before = d[max(0, int(np.searchsorted(t, event.time, side="left")) - 1)]
-    after_index = int(np.searchsorted(t, end, side="left")) - 1
-    after = d[min(max(after_index, 0), t.size - 1)]
-    if not (np.isfinite(before) and np.isfinite(after)) or abs(after - before) < 1e-9:
-        return 0
-    return 1 if after > before else -1
+    return result.efficiency_change(event)
 
 
 def event_label(event: SimEvent, vehicle: Any = None,
