@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import pytest
@@ -33,15 +32,19 @@ def test_an_item_that_kills_its_worker_is_reported_and_the_others_kept():
     assert results == [2, 4, ("lost", "die", 2), 6, 8, 10]
 
 
-def _kill_one_worker_after(delay: float, killed: list[int]) -> None:
-    deadline = time.monotonic() + 120.0
-    while time.monotonic() < deadline and not multiprocessing.active_children():
-        time.sleep(0.05)
-    time.sleep(delay)
-    children = multiprocessing.active_children()
-    if children:
-        killed.append(children[0].pid)
-        os.kill(children[0].pid, signal.SIGKILL)
+def _kill_a_worker_at_the_first_result(killed: list[int]):
+    """A ``run_library(progress=...)`` hook: kill one pool worker when the first run is back,
+    so at least one run is finished (and must be kept) while others are still running."""
+
+    def progress(total: int):
+        def on_result(run) -> None:
+            children = multiprocessing.active_children()
+            if not killed and children:
+                killed.append(children[0].pid)
+                os.kill(children[0].pid, signal.SIGKILL)
+        return on_result
+
+    return progress
 
 
 def _numbers(campaign):
@@ -53,16 +56,9 @@ def _numbers(campaign):
 @pytest.mark.slow
 def test_killing_a_worker_keeps_finished_runs_and_retries_the_lost_ones():
     serial = run_library(*SPECS, duration=6.0)
-    longest = max(run.wall_time for run in serial.runs)
-    # two busy workers run at about half speed on a loaded machine: after three of the
-    # longest serial runs, each has finished one or two runs of its four
     killed: list[int] = []
-    killer = threading.Thread(target=_kill_one_worker_after, args=(3.0 * longest, killed))
-    killer.start()
-    try:
-        parallel = run_library(*SPECS, duration=6.0, workers=2)
-    finally:
-        killer.join()
+    parallel = run_library(*SPECS, duration=6.0, workers=2,
+                           progress=_kill_a_worker_at_the_first_result(killed))
     assert killed, "no worker process was found to kill"
     assert not parallel.failures
     # the lost runs were run again, the finished ones kept
@@ -77,7 +73,7 @@ def test_compare_all_with_a_killed_worker_reports_instead_of_a_traceback(tmp_pat
     psutil = pytest.importorskip("psutil")
     out = tmp_path / "library"
     command = [sys.executable, "-m", "varact.cli", "compare", "--all", "--workers", "2",
-               "--allocators", "qp", "--duration", "3", "--no-figures", "--out", str(out)]
+               "--allocators", "qp", "--duration", "6", "--no-figures", "--out", str(out)]
     process = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)
     parent = psutil.Process(process.pid)
@@ -95,7 +91,7 @@ def test_compare_all_with_a_killed_worker_reports_instead_of_a_traceback(tmp_pat
             break
         time.sleep(0.05)
     assert len(workers) >= 2, "the campaign started no worker processes"
-    time.sleep(3.0)
+    time.sleep(0.5)  # both workers busy with their first of 11 runs of 6 s each
     workers[0].send_signal(signal.SIGKILL)
     stdout, stderr = process.communicate(timeout=600)
     assert "Traceback" not in stderr, stderr[-3000:]
