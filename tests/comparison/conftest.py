@@ -33,8 +33,14 @@ def library_run(library_campaign):
 
 @pytest.fixture(scope="session")
 def figure6_runs():
-    """Every Figure 6 case of the report (3 thruster arrangements x 10 paths), run once."""
+    """Every Figure 6 case of the report (3 thruster arrangements x 10 paths), run once.
+
+    The properties checked on them (convergence, r settling on lines, the pendulum on circles)
+    do not depend on the control rate, so they run at 200 Hz, a fifth of the cost of the
+    reproduction's converged 1 kHz; the convergence of the quoted numbers at 1 kHz is checked
+    on the hardest case itself (test_figure6_default_rate_has_converged).
+    """
     from varact.sim.reproduction import figure6_cases, run_cases
 
-    cases = figure6_cases()
+    cases = figure6_cases(control_rate=200.0)
     return cases, run_cases(cases, workers=2)

@@ -146,16 +146,16 @@ def test_colinear_circle_is_the_reports_radius():
 
 
 @pytest.mark.slow
-def test_figure6_default_rate_has_converged(figure6_runs):
+def test_figure6_default_rate_has_converged():
     """Halving the default rate changes the quoted numbers of the hardest case by < 2.5 %.
 
     With first-order sampled-data error, |Q(f/2) - Q(f)| estimates the error of Q(f). At the
     report's 50 Hz the mean of r on the 10 m circle moves by a third (it has not converged).
     """
-    cases, results = figure6_runs
-    index = next(i for i, c in enumerate(cases) if c.kind == "circle" and c.size == 10.0)
-    case = cases[index]
-    full = case_summary(results[index], case)
+    cases = figure6_cases()  # at the reproduction's own rate
+    case = next(c for c in cases if c.kind == "circle" and c.size == 10.0
+                and (c.beta2, c.beta3) == ANGLE_PAIRS[0])  # bearings +-120 deg
+    full = case_summary(run_case(case), case)
     half_case = replace(case, control_rate=case.control_rate / 2)
     half = case_summary(run_case(half_case), half_case)
     for key in ("r_mean", "r_variation", "settling_time"):

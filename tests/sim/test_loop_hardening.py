@@ -72,10 +72,9 @@ def test_control_period_equal_to_the_run_is_one_step():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="the L1 effort enters hqp's residual stages "
-                   "(allocation/staged.py + formulation.py, issue 11 items 1-2, alloc-harden); "
-                   "without it in those stages the run ends 7e-6 m off the path")
 def test_supply_vessel_hqp_with_l1_effort_converges_like_without():
+    # base: 14.5 m off with 1997 of 2000 steps task_infeasible (the L1 effort entered hqp's
+    # residual stages); the residual stages no longer see the effort
     path = resources.files("varact") / "scenarios" / "supply-vessel.toml"
     scenario = dataclasses.replace(load_scenario(path), effort_linear=0.5)
     result = scenario.run("hqp", progress=False)
