@@ -183,7 +183,8 @@ def test_weak_off_axis_thruster_pushes_no_lateral_force_under_c_prime(allocator)
     from varact.guidance import PathFollower
 
     vehicle, A = _twin_with_bow_thruster(0.04)
-    follower = PathFollower(Line((-20.0, 0.0), (400.0, 0.0)), vehicle.dynamics, speed=1.5)
+    follower = PathFollower(Line((-20.0, 0.0), (400.0, 0.0)), vehicle.dynamics, speed=1.5,
+                            unified=False)  # the switched law C' itself
     state = np.array([0.0, 0.3, -0.1, 1.4, 0.02, 0.0])  # near the path: nothing saturates
     stack = follower.tasks(0.0, state, A, vehicle.lower, vehicle.upper)
     assert stack.law == "C'"
@@ -263,10 +264,13 @@ def test_c_prime_trade_off_under_saturation_does_not_depend_on_units(allocator):
 
 def test_twin_with_weak_bow_thruster_follows_the_line_under_c_prime():
     """Closed loop: C' with the hard lateral row converges as the plain twin propeller does."""
+    from varact.guidance import PathFollower
     from varact.sim import simulate
 
     vehicle, _ = _twin_with_bow_thruster(1.0)
-    result = simulate(vehicle, Line((-20.0, 0.0), (400.0, 0.0)), allocator="hqp",
+    follower = PathFollower(Line((-20.0, 0.0), (400.0, 0.0)), vehicle.dynamics,
+                            unified=False)  # the switched law C' itself
+    result = simulate(vehicle, follower, allocator="hqp",
                       efficiency=[1.0, 1.0, 0.04], initial_state=(0.0, 4.0, 0.5, 1.0, 0.0, 0.0),
                       duration=40.0)
     frame = result.timeseries

@@ -47,9 +47,11 @@ def test_partial_authority_blends_both_laws_with_complementary_weights():
                             [10.5, 0.3, 1.0, 0.8, 0.1, 0.05]), follower.s)["heading"].weight)
 
 
-def test_auto_default_blends_only_without_a_preferential_direction():
-    assert PathFollower(Circle((0, 0), 10.0), crab3().dynamics).unified is True
-    assert PathFollower(Circle((0, 0), 10.0), twin_propeller().dynamics).unified is False
+def test_unified_is_the_default_and_auto_blends_only_without_a_preferential_direction():
+    assert PathFollower(Circle((0, 0), 10.0), twin_propeller().dynamics).unified is True
+    auto = {"unified": "auto"}
+    assert PathFollower(Circle((0, 0), 10.0), crab3().dynamics, **auto).unified is True
+    assert PathFollower(Circle((0, 0), 10.0), twin_propeller().dynamics, **auto).unified is False
 
 
 @pytest.mark.slow

@@ -37,12 +37,12 @@ below 1e-6), and the follower runs exactly that law with its mode (C's, or C' / 
 ``"unified"`` in between; ``"none"`` when nothing can be steered, as in the switched follower.
 ``info["lambda"]`` holds the authority.
 
-Default (``unified="auto"``): the unified law for models without a preferential direction (law C'
-unavailable along body x and body y, so the turning law is vectoring: frictionless bodies,
-symmetric ROVs, sway-yaw coupled hulls), the switched selector otherwise (whose law sequences
-the bundled scenarios state). In the ramp comparison of ``tests/guidance/ramp_study.py``
-(docs/laws-vectoring.md, "Switched or unified") the unified law is at least as good for all three
-vehicles; ``unified=True`` selects it everywhere.
+Default (``unified=True``): in the ramp comparison of ``tests/guidance/ramp_study.py``
+(docs/laws-vectoring.md, "Switched or unified") the unified law is at least as good as the
+switched selector for all three vehicles (seed AUV, twin propeller, crab3), so it is the default
+everywhere; ``unified=False`` gives the switched selector (the source report's laws, one at a
+time). ``"auto"`` blends only for models without a preferential direction (law C' unavailable
+along body x and body y).
 """
 
 from __future__ import annotations
@@ -106,8 +106,8 @@ class PathFollower:
     k_stop
         Deceleration gain [1/s] of the safe stop in mode ``"none"`` (default 0.5).
     unified
-        ``True``: blend the laws continuously instead of switching; ``False``: switch;
-        ``"auto"`` (default): blend only for models without a preferential direction (module
+        ``True`` (default): blend the laws continuously instead of switching; ``False``:
+        switch; ``"auto"``: blend only for models without a preferential direction (module
         docstring).
 
     Attributes
@@ -135,7 +135,7 @@ class PathFollower:
         thruster_names: Sequence[str] | None = None,
         vectoring_options: Mapping[str, Any] | None = None,
         k_stop: float = 0.5,
-        unified: bool | str = "auto",
+        unified: bool | str = True,
     ):
         if isinstance(path, VirtualTarget):
             self.target = path
