@@ -4,7 +4,6 @@
 # added by mkdocs_hooks.py, and the API reference is generated from the docstrings.
 site_name: varact
 site_description: Path following of planar marine robots whose actuation changes during a mission
-repo_url: https://github.com/varact/varact
 docs_dir: docs
 site_dir: site
 strict: true
