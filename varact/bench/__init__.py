@@ -75,23 +75,15 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
 
 def _check(args: argparse.Namespace) -> tuple[list[str] | None, list[str] | None]:
     """Check every name and count before anything runs (ValidationError on a bad one)."""
-    from varact.allocation import available, available_backends
+    from varact.allocation import available_backends
     from varact.errors import ValidationError
 
     for name in ("steps", "rounds", "repeat", "runs"):
         value = getattr(args, name)
         if value < 1:
             raise ValidationError(f"--{name}", "an integer >= 1", value)
-    allocators = _names(args.allocators)
+    allocators = args.allocators  # checked while parsing (commands._common.AllocatorList)
     solvers = _names(args.solvers)
-    if allocators is not None:
-        if not allocators:
-            raise ValidationError("--allocators", "at least one allocator name", "''")
-        known = available()
-        unknown = [name for name in allocators if name not in known]
-        if unknown:
-            raise ValidationError("--allocators", "names from `varact list`: " + ", ".join(known),
-                                  ", ".join(unknown))
     if solvers is not None:
         if not solvers:
             raise ValidationError("--solvers", "at least one backend name", "''")
