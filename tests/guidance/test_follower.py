@@ -8,21 +8,9 @@ import pytest
 from varact.guidance import Circle, FixedHeading, Line, PathFollower, wrap_angle
 from varact.plant import RigidBody, Thruster, crab3, twin_propeller
 
+from .exact_allocation import exact_priority_forces
 
-def allocate(stack, dynamics, A, state):
-    """Level 1 exactly (least squares), level 2 in the null space of level 1."""
-    M_inv = np.asarray(dynamics.M_inv)
-    bias = dynamics.bias(state)
-    forces = np.zeros(A.shape[1])
-    null = np.eye(A.shape[1])
-    for level in stack.priorities:
-        S, target, _ = stack.level(level)
-        G = S @ M_inv @ A
-        residual = target + S @ M_inv @ bias - G @ forces
-        step, *_ = np.linalg.lstsq(G @ null, residual, rcond=1e-9)
-        forces = forces + null @ step
-        null = null @ (np.eye(null.shape[1]) - np.linalg.pinv(G @ null, rcond=1e-9) @ (G @ null))
-    return forces
+allocate = exact_priority_forces
 
 
 def run(follower, vehicle, state, t_end, efficiency=None, dt=0.01):

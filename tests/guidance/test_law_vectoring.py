@@ -13,23 +13,12 @@ from varact.guidance import ApproachAngle, Circle, Line, PathFollower, VirtualTa
 from varact.guidance.law_vectoring import LawVectoring
 from varact.plant import vectored_rov
 
+from .exact_allocation import exact_priority_forces
+
 PAIR = np.array([1.0, 0.0, 0.0, 1.0])  # front-port and rear-starboard: the antiparallel pair
 
 
-def exact(stack, dynamics, A, state):
-    """Every task level in turn, exactly where possible (least squares in the null space)."""
-    M_inv = np.asarray(dynamics.M_inv)
-    bias = dynamics.bias(state)
-    forces = np.zeros(A.shape[1])
-    null = np.eye(A.shape[1])
-    for level in stack.priorities:
-        S, target, _ = stack.level(level)
-        G = S @ M_inv @ A
-        residual = target + S @ M_inv @ bias - G @ forces
-        step, *_ = np.linalg.lstsq(G @ null, residual, rcond=1e-9)
-        forces = forces + null @ step
-        null = null @ (np.eye(null.shape[1]) - np.linalg.pinv(G @ null, rcond=1e-9) @ (G @ null))
-    return forces
+exact = exact_priority_forces
 
 
 def closed_loop(law, vehicle, state, t_end, d=PAIR, dt=0.01):
