@@ -60,7 +60,7 @@ from varact.guidance._state import unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
 from varact.guidance.speed import SpeedReference, as_speed_reference
-from varact.guidance.tasks import Task, TaskStack
+from varact.guidance.tasks import Task, TaskStack, no_lateral_force_task
 from varact.guidance.virtual_target import VirtualTarget
 
 __all__ = ["ForwardTurnModel", "LawCPrime", "preferential_direction_factor"]
@@ -267,17 +267,9 @@ class LawCPrime:
         ``(w^T M / |w^T M|) nu_dot = -w^T n / |w^T M|`` at priority 0; None when no column of
         ``A`` (3 x n) pushes across rho by more than ``1e-9`` of the strongest push.
         """
-        matrix = np.asarray(A, dtype=float)
-        w = self.model.w
-        across = np.abs(w @ matrix)
-        top = float(np.abs(matrix[:2]).max()) if matrix.size else 0.0
-        if top <= 0.0 or float(across.max()) <= 1e-9 * top:
-            return None
-        lateral = self.model.lateral_inertia
-        size = float(np.linalg.norm(lateral))
         bias = np.asarray(self.dynamics.bias(np.asarray(state, dtype=float)), dtype=float)
-        return Task._trusted("lateral", (lateral / size).reshape(1, 3),
-                             np.array([-float(w @ bias) / size]), 0, self._row_weights[0])
+        return no_lateral_force_task(self.model.w, self.model.lateral_inertia, bias, A,
+                                     self._row_weights[0])
 
     def _check_preferential_direction(self) -> None:
         speed = self.speed(0.0)[0]

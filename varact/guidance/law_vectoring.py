@@ -54,7 +54,7 @@ from varact.guidance._state import unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
 from varact.guidance.speed import SpeedReference, as_speed_reference
-from varact.guidance.tasks import Task, TaskStack
+from varact.guidance.tasks import Task, TaskStack, no_lateral_force_task
 from varact.guidance.virtual_target import VirtualTarget
 
 __all__ = ["LawVectoring"]
@@ -285,15 +285,8 @@ class LawVectoring:
         return TaskStack(tuple(tasks), self.name, errors, finished, info)
 
     def _lateral_task(self, state: tuple[float, ...], A: ArrayLike) -> Task | None:
-        matrix = np.asarray(A, dtype=float)
-        across = np.abs(self.w @ matrix)
-        top = float(np.abs(matrix[:2]).max()) if matrix.size else 0.0
-        if top <= 0.0 or float(across.max()) <= 1e-9 * top:
-            return None
-        size = float(np.linalg.norm(self._lateral))
         bias = np.asarray(self.dynamics.bias(np.asarray(state, dtype=float)), dtype=float)
-        return Task._trusted("lateral", (self._lateral / size).reshape(1, 3),
-                             np.array([-float(self.w @ bias) / size]), 0, self._row_weights[0])
+        return no_lateral_force_task(self.w, self._lateral, bias, A, self._row_weights[0])
 
     def __repr__(self) -> str:
         return (f"LawVectoring({self.target!r}, forward_axis={self.alpha:g}, "

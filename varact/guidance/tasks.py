@@ -20,7 +20,7 @@ from varact._validation import as_finite_array
 from varact.errors import GuidanceError, ValidationError
 from varact.guidance.virtual_target import PathErrors
 
-__all__ = ["Task", "TaskStack"]
+__all__ = ["Task", "TaskStack", "no_lateral_force_task"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,3 +173,22 @@ class TaskStack:
     def residuals(self, nu_dot_body: ArrayLike) -> dict[str, NDArray[np.float64]]:
         """Residual of every task for body accelerations (3,), by name."""
         return {task.name: task.residual(nu_dot_body) for task in self.tasks}
+
+
+def no_lateral_force_task(w: NDArray[np.float64], lateral_inertia: NDArray[np.float64],
+                          bias: NDArray[np.float64], A: ArrayLike, weight: float) -> Task | None:
+    """The hard ``lateral`` row of a one-axis law: no force across the axis, or None if moot.
+
+    ``(w^T M / |w^T M|) nu_dot = -w^T n / |w^T M|`` at priority 0, with ``w`` the unit body
+    direction across the axis, ``lateral_inertia = w^T M`` and ``bias = n(state)``; None when
+    no column of ``A`` (3 x n) pushes across the axis by more than ``1e-9`` of the strongest
+    push (the laws' exactly colinear case is then left as it was).
+    """
+    matrix = np.asarray(A, dtype=float)
+    across = np.abs(w @ matrix)
+    top = float(np.abs(matrix[:2]).max()) if matrix.size else 0.0
+    if top <= 0.0 or float(across.max()) <= 1e-9 * top:
+        return None
+    size = float(np.linalg.norm(lateral_inertia))
+    return Task._trusted("lateral", (lateral_inertia / size).reshape(1, 3),
+                         np.array([-float(w @ bias) / size]), 0, weight)
