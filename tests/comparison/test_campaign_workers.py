@@ -73,13 +73,13 @@ def test_compare_all_with_a_killed_worker_reports_instead_of_a_traceback(tmp_pat
     psutil = pytest.importorskip("psutil")
     out = tmp_path / "library"
     command = [sys.executable, "-m", "varact.cli", "compare", "--all", "--workers", "2",
-               "--allocators", "qp", "--duration", "6", "--no-figures", "--out", str(out)]
+               "--allocators", "qp", "--duration", "20", "--no-figures", "--out", str(out)]
     process = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)
     parent = psutil.Process(process.pid)
     deadline = time.monotonic() + 120.0
-    workers = []
-    while time.monotonic() < deadline and process.poll() is None:
+    killed = None
+    while killed is None and time.monotonic() < deadline and process.poll() is None:
         workers = []
         for child in parent.children():
             try:
@@ -87,12 +87,17 @@ def test_compare_all_with_a_killed_worker_reports_instead_of_a_traceback(tmp_pat
                     workers.append(child)
             except psutil.Error:  # a short-lived helper process that already ended
                 pass
-        if len(workers) >= 2:
-            break
-        time.sleep(0.05)
-    assert len(workers) >= 2, "the campaign started no worker processes"
-    time.sleep(0.5)  # both workers busy with their first of 11 runs of 6 s each
-    workers[0].send_signal(signal.SIGKILL)
+        if len(workers) >= 2:  # the pool is up: kill one of its workers at once
+            for worker in workers:
+                try:
+                    worker.send_signal(signal.SIGKILL)
+                except psutil.NoSuchProcess:
+                    continue
+                killed = worker.pid
+                break
+        if killed is None:
+            time.sleep(0.02)
+    assert killed is not None, "no running worker process of the campaign was found to kill"
     stdout, stderr = process.communicate(timeout=600)
     assert "Traceback" not in stderr, stderr[-3000:]
     assert process.returncode in (0, 1), stderr[-3000:]
