@@ -47,7 +47,7 @@ __all__ = ["Scenario", "load_scenario", "parse_scenario", "parse_scenario_text",
            "read_scenario_text"]
 
 PATH_TYPES = ("line", "circle", "arc", "composite", "parametric", "spline", "seed-curve")
-LAWS = ("auto", "C", "C'")
+LAWS = ("auto", "C", "C'", "vectoring")
 ORIENTATIONS = ("none", "fixed", "face-point", "along-path")
 #: smallest radius or segment length of a path [m] (below, curvatures overflow)
 MIN_PATH_LENGTH = 1e-6
@@ -59,7 +59,7 @@ EXPECT_SIZES = ("threshold", "tail", "settle_by", "orientation_error")
 #: ``[expect]`` keys holding a time of the run, in [0, duration] [s]
 EXPECT_TIMES = ("event_at", "orientation_dropped_at", "orientation_resumed_at")
 #: law names of ``[expect] laws`` (the closed loop's ``law`` column)
-EXPECT_LAWS = ("C+orientation", "C", "C'", "none")
+EXPECT_LAWS = ("C+orientation", "C", "C'", "vectoring", "none")
 #: event kinds of the closed loop (``[expect] expect_event``)
 EVENT_KINDS = ("fault", "law-initial", "law-switch", "cannot-follow", "fallback", "path-end",
                "diverged")
