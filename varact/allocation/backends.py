@@ -271,11 +271,24 @@ class DaqpBackend:
         self.warm_start = bool(warm_start)
 
     def solve(self, H, h, lo, hi, C, cl, cu) -> BackendSolution:  # noqa: D102
-        ny = H.shape[0]
         nc = C.shape[0]
         # daqp accepts +-inf bounds as they are
         bu = np.concatenate((hi, cu)) if nc else hi
         bl = np.concatenate((lo, cl)) if nc else lo
+        x, status, iterations = self.solve_stacked(H, h, C, bu, bl)
+        return BackendSolution(x, status, iterations)
+
+    def solve_stacked(self, H, h, C, bu, bl) -> tuple[Array | None, str, int]:
+        """Solve with the bounds of ``y`` and of ``C y`` stacked (``bu = [hi, cu]``, ...).
+
+        What :meth:`solve` does, without building the stacked bounds or a
+        :class:`BackendSolution` (the hot path of :mod:`varact.allocation.hot_path` keeps the
+        stacked bounds in preallocated buffers). Returns ``(x, status, iterations)`` with
+        ``x`` None unless ``status`` is ``"optimal"``. The model keeps references to the
+        arrays until the next call: they must not change before it returns.
+        """
+        ny = H.shape[0]
+        nc = C.shape[0]
         key = (ny, nc)
         model = self._models.get(key)
         if model is None:
@@ -283,34 +296,31 @@ class DaqpBackend:
             model.setup(H, h, C, bu, bl, np.zeros(ny + nc, dtype=np.int32))
             model.settings = self._settings
             self._models[key] = model
-        else:
+        elif self.warm_start:
             # daqp 0.11 cannot update a zero-row A: pass A only when there are rows
-            data = {"H": H, "f": h, "bupper": bu, "blower": bl}
-            if nc:
-                data["A"] = C
-            if not self.warm_start:
-                data["sense"] = np.zeros(ny + nc, np.int32)
-            if model.update(**data) < 0:
+            if model.update(H, h, C if nc else None, bu, bl) < 0:
                 return self._reset(key, H, h, C, bu, bl)
+        elif model.update(H, h, C if nc else None, bu, bl, np.zeros(ny + nc, np.int32)) < 0:
+            return self._reset(key, H, h, C, bu, bl)
         x, _fval, exitflag, info = model.solve()
         if exitflag == -1:
-            return BackendSolution(None, "infeasible", int(info["iterations"]))
+            return None, "infeasible", info["iterations"]
         if exitflag <= 0:
             # a stale active set can cycle: retry cold once
             return self._reset(key, H, h, C, bu, bl)
-        return BackendSolution(np.array(x), "optimal", int(info["iterations"]))
+        return x, "optimal", info["iterations"]
 
-    def _reset(self, key, H, h, C, bu, bl) -> BackendSolution:
+    def _reset(self, key, H, h, C, bu, bl) -> tuple[Array | None, str, int]:
         model = self._daqp.Model()
         model.setup(H, h, C, bu, bl, np.zeros(bu.shape[0], dtype=np.int32))
         model.settings = self._settings
         self._models[key] = model
         x, _fval, exitflag, info = model.solve()
         if exitflag == -1:
-            return BackendSolution(None, "infeasible", int(info["iterations"]))
+            return None, "infeasible", info["iterations"]
         if exitflag <= 0:
-            return BackendSolution(None, "failed", int(info["iterations"]))
-        return BackendSolution(np.array(x), "optimal", int(info["iterations"]))
+            return None, "failed", info["iterations"]
+        return x, "optimal", info["iterations"]
 
 
 class QuadprogBackend:

@@ -119,6 +119,8 @@ class ConstrainedAllocator(Allocator):
         #: points rejected by the solution check, per backend (see :meth:`run_backend`)
         self.rejected: Counter[str] = Counter()
         self._notes: list[str] = []
+        #: the hot path's answer to the first QP of the next solve (see :meth:`_solve_checked`)
+        self._presolved: tuple[Any, Array | None, str, int] | None = None
 
     # -------------------------------------------------------------- to implement
     @abstractmethod
@@ -186,13 +188,21 @@ class ConstrainedAllocator(Allocator):
         return solution
 
     def _solve_checked(self, backend, qp: QPData) -> BackendSolution:
-        start = perf_counter()
-        try:
-            solution = backend.solve(qp.H, qp.h, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
-        except SolverError as exc:  # the backend raised: this allocator's fallback handles it
-            raise SolveFailed(str(exc)) from exc
-        finally:
-            self._solve_time += perf_counter() - start
+        presolved = self._presolved
+        if presolved is not None and presolved[0] is backend:
+            # the hot path (varact.allocation.hot_path) solved this very QP and did not take
+            # its answer: judge that answer here rather than solve again (which would also
+            # move the solver's warm start away from what the general path alone would do)
+            self._presolved = None
+            solution = BackendSolution(presolved[1], presolved[2], presolved[3])
+        else:
+            start = perf_counter()
+            try:
+                solution = backend.solve(qp.H, qp.h, qp.lo, qp.hi, qp.C, qp.cl, qp.cu)
+            except SolverError as exc:  # the backend raised: this allocator's fallback
+                raise SolveFailed(str(exc)) from exc
+            finally:
+                self._solve_time += perf_counter() - start
         self._solves += 1
         exact = getattr(backend, "exact", True)
         if solution.x is None:
@@ -364,6 +374,37 @@ class BackendAllocator(ConstrainedAllocator):
         self._solver_options = dict(solver_options or {})
         self.backend = make_backend(solver, **self._solver_options)
         self.solver_name = self.backend.name
+        #: buffers of the hot path per problem structure (:mod:`varact.allocation.hot_path`)
+        self._plans: dict[tuple[Any, ...], Any] = {}
+
+    def _allocate_hot(self, problem: AllocationProblem, kernel) -> AllocationResult:
+        """``kernel(self, problem)`` (:mod:`varact.allocation.hot_path`), else the general path.
+
+        The kernel returns a result, or what the backend answered to the first QP when the
+        hot path does not take it (that answer is then judged by the general path, which
+        does not solve that QP again), or None.
+        """
+        try:
+            answer = kernel(self, problem)
+        except Exception:  # noqa: BLE001 - the general path decides (and reports)
+            answer = None
+        if isinstance(answer, AllocationResult):
+            return answer
+        self._presolved = answer
+        try:
+            return Allocator.allocate(self, problem)
+        finally:
+            self._presolved = None
+
+    def _hot_path_applies(self, problem: AllocationProblem) -> bool:
+        """True when ``problem`` may take the hot path (:mod:`varact.allocation.hot_path`).
+
+        A varact problem without dead zones or L1 effort, with some free force, solved by an
+        exact backend; the subclass must not override what the hot path stands in for.
+        """
+        return (type(problem) is AllocationProblem and not problem.has_dead_zones
+                and not problem.has_linear_effort and problem.free.size > 0
+                and getattr(self.backend, "exact", False))
 
     def reset(self) -> None:
         """Drop the persistent solver objects (warm starts) and start afresh."""
@@ -376,6 +417,8 @@ class BackendAllocator(ConstrainedAllocator):
         state["_second"] = None
         state["prepared"] = None
         state["_factors"] = None
+        state["_plans"] = {}
+        state["_presolved"] = None
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:

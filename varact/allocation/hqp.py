@@ -19,15 +19,19 @@ from typing import Any
 
 import numpy as np
 
+from varact.allocation.base import Allocator
 from varact.allocation.constrained import (
     BackendAllocator,
+    ConstrainedAllocator,
     ConvexSolution,
     SolveFailed,
     band_option,
     reg_option,
 )
 from varact.allocation.formulation import QPData, build_qp, objective_value
+from varact.allocation.hot_path import allocate_banded
 from varact.allocation.problem import AllocationProblem
+from varact.allocation.result import AllocationResult
 from varact.allocation.staged import solve_staged
 
 __all__ = ["HierarchicalQP"]
@@ -69,6 +73,22 @@ class HierarchicalQP(BackendAllocator):
                          max_nodes=max_nodes)
         self.band = band_option(band)
         self.reg = reg_option(reg)
+        cls = type(self)
+        #: this class, or a subclass that changes none of what the hot path replaces
+        self._hot = (cls.solve is ConstrainedAllocator.solve
+                     and cls.convex is HierarchicalQP.convex
+                     and cls.run_backend is ConstrainedAllocator.run_backend)
+
+    def allocate(self, problem: AllocationProblem) -> AllocationResult:
+        """Solve ``problem`` (see :meth:`Allocator.allocate`).
+
+        When every level is attainable one QP decides (every level a band around its target):
+        by the hot path (:mod:`varact.allocation.hot_path`) when the problem allows it.
+        """
+        if self._hot and self._hot_path_applies(problem):
+            return self._allocate_hot(problem, allocate_banded)
+        return Allocator.allocate(self, problem)
+
     def build(self, problem: AllocationProblem) -> QPData:
         """Return the optimistic QP: every level as an equality band, minimise the effort."""
         rows = np.flatnonzero(problem.held)

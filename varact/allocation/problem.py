@@ -99,6 +99,10 @@ class AllocationProblem:
         Lost forces (see ``efficiency``).
     notes : tuple of str
         Remarks found while validating (e.g. a rate limit that conflicts with the bounds).
+    structure : tuple
+        What the shape of the QPs depends on: ``n``, the number of free forces, the levels,
+        where each level's rows end, and the row weights (bytes). Problems with equal
+        structures share the allocators' preallocated buffers (:mod:`varact.allocation.hot_path`).
     """
 
     __slots__ = (
@@ -117,6 +121,7 @@ class AllocationProblem:
         "hi_x",
         "lo_x",
         "scale_x",
+        "structure",
         "xp",
         "actuation",
         "dead_zones",
@@ -412,6 +417,9 @@ class AllocationProblem:
         self.has_linear_effort = bool(self.c_x.any())
         #: True when some preferred force is non-zero.
         self.has_preferred = bool(self.xp.any())
+        self.structure = (self.n, free.size, self.levels,
+                          tuple(rows.stop for rows in self.level_rows),
+                          self.row_weights.tobytes())
 
     def _prepare_rows(self) -> None:
         """Normalise the task scale; row norms and task Hessian mean diagonal ``h_ref``."""

@@ -32,8 +32,10 @@ from typing import Any
 import numpy as np
 
 from varact._validation import as_finite_float
+from varact.allocation.base import Allocator
 from varact.allocation.constrained import (
     BackendAllocator,
+    ConstrainedAllocator,
     ConvexSolution,
     SolveFailed,
     band_option,
@@ -44,7 +46,9 @@ from varact.allocation.formulation import (
     objective_value,
     priority_row_factors,
 )
+from varact.allocation.hot_path import allocate_weighted
 from varact.allocation.problem import AllocationProblem
+from varact.allocation.result import AllocationResult
 from varact.allocation.staged import solve_staged
 from varact.errors import ValidationError
 
@@ -107,6 +111,23 @@ class PrioritisedQP(BackendAllocator):
             raise ValidationError("path", "'weighted' or 'hard'", path)
         self.path = path
         self.band = band_option(band)
+        cls = type(self)
+        #: weighted mode of this class or a subclass that changes none of what it replaces
+        self._hot = (path == "weighted" and cls.solve is ConstrainedAllocator.solve
+                     and cls.convex is PrioritisedQP.convex
+                     and cls.factors is PrioritisedQP.factors
+                     and cls.run_backend is ConstrainedAllocator.run_backend)
+
+    def allocate(self, problem: AllocationProblem) -> AllocationResult:
+        """Solve ``problem`` (see :meth:`Allocator.allocate`).
+
+        Weighted mode takes the hot path (:mod:`varact.allocation.hot_path`) when the problem
+        allows it: the same forces, fewer steps.
+        """
+        if self._hot and self._hot_path_applies(problem):
+            return self._allocate_hot(problem, allocate_weighted)
+        return Allocator.allocate(self, problem)
+
     def factors(self, problem: AllocationProblem) -> np.ndarray:
         """Row factors of the weighted objective (0 on priority-1 rows when ``path="hard"``)."""
         cached = self._factors

@@ -1,0 +1,276 @@
+"""The fixed-structure hot path of ``qp`` (weighted) and ``hqp``: one QP, preallocated buffers.
+
+In a control loop nearly every allocation is the same kind of problem: no dead zone, no L1
+effort, an exact backend, and (for ``hqp``) every priority level attainable, so that one QP
+decides. For that case this module does what the general machinery
+(:class:`~varact.allocation.constrained.ConstrainedAllocator`,
+:func:`~varact.allocation.formulation.build_qp`, the solution check, the guard of
+:meth:`~varact.allocation.Allocator.allocate`) would do, with the same floating-point
+operations in the same order (so the forces are the same to the last bit), but
+
+- into buffers kept per problem :attr:`~varact.allocation.AllocationProblem.structure` (the
+  row factors, the effort's top-level rows and the QP arrays are computed or allocated once);
+- with the persistent DAQP model updated directly
+  (:meth:`~varact.allocation.backends.DaqpBackend.solve_stacked`);
+- checking the returned point with an absolute bound test, stricter than the general relative
+  one (:data:`~varact.allocation.solution_check.FEASIBILITY_TOL` times ``1 + |bound|``); only a
+  point that fails it gets the general check. A point outside its bounds is never clipped into
+  place: it goes to the general path, which rejects it and asks the second opinion.
+
+Anything else goes to the general path with what the backend answered: the general path builds
+the same QP, takes that answer as the backend's (it does not solve it again, so the solver's
+warm start stays what the general path alone would leave) and handles it as always
+(infeasibility, solver failure, rejection and the second opinion, level by level for ``hqp``,
+fallback).
+"""
+
+from __future__ import annotations
+
+from time import perf_counter
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from varact.allocation.formulation import EFFORT_FLOOR, priority_row_factors
+from varact.allocation.problem import AllocationProblem
+from varact.allocation.result import AllocationResult, Status
+from varact.allocation.solution_check import FEASIBILITY_TOL, violation
+
+__all__ = ["BandedPlan", "WeightedPlan", "allocate_banded", "allocate_weighted"]
+
+Array = NDArray[np.float64]
+
+#: Above this many checked values the point is checked with numpy rather than in Python.
+_PYTHON_CHECK = 32
+
+
+class WeightedPlan:
+    """Buffers and constants of ``qp``'s weighted QP for one problem structure.
+
+    Parameters
+    ----------
+    problem
+        A problem of the structure.
+    gamma, effort
+        The allocator's level ratio and relative effort.
+    """
+
+    __slots__ = ("Gw", "H", "c_order", "curvature", "diag", "effort_diag", "g", "no_rows", "rho",
+                 "rho_top", "scale", "sq", "top", "whole_top")
+
+    def __init__(self, problem: AllocationProblem, gamma: float, effort: float) -> None:
+        m, nx = problem.Gs.shape
+        factors = priority_row_factors(problem, gamma)
+        top = problem.level_rows[0]
+        self.rho = np.ascontiguousarray(factors[:, None])
+        self.rho_top = factors[top].copy()
+        self.top = top
+        self.whole_top = top.start == 0 and top.stop == m
+        self.scale = float(factors.max()) + effort
+        # the products go to BLAS, whose summation order follows the memory layout: the
+        # buffers take the layout the general path's temporaries would have
+        Gs = problem.Gs
+        self.c_order = Gs.flags.c_contiguous
+        self.Gw = np.empty_like(Gs)
+        self.H = np.empty((nx, nx))
+        self.diag = self.H.reshape(-1)[:: nx + 1]
+        self.g = np.empty(nx)
+        self.sq = np.empty_like(Gs[top])
+        self.curvature = np.empty(nx)
+        self.effort_diag = np.empty(nx)
+        self.no_rows = np.zeros((0, nx))
+
+
+class BandedPlan:
+    """Buffers and constants of ``hqp``'s optimistic QP (every level a band) for one structure.
+
+    Parameters
+    ----------
+    problem
+        A problem of the structure.
+    effort, band
+        The allocator's relative effort and band half-width.
+    """
+
+    __slots__ = ("C", "H", "bl", "bl_c", "bl_x", "bu", "bu_c", "bu_x", "c_order", "curvature",
+                 "diag", "h", "norms", "norms_col", "scale", "sq", "top", "w_top", "whole_top")
+
+    def __init__(self, problem: AllocationProblem, effort: float) -> None:
+        m, nx = problem.Gs.shape
+        top = problem.level_rows[0]
+        # the final stage has no row factor: the effort scale uses the priority-1 row weights
+        self.w_top = problem.row_weights[top] * 1.0
+        self.top = top
+        self.whole_top = top.start == 0 and top.stop == m
+        self.scale = 0.0 + effort
+        self.norms = np.empty(m)
+        self.norms_col = self.norms[:, None]
+        self.C = np.empty((m, nx))
+        self.bu = np.empty(nx + m)
+        self.bl = np.empty(nx + m)
+        self.bu_x, self.bu_c = self.bu[:nx], self.bu[nx:]
+        self.bl_x, self.bl_c = self.bl[:nx], self.bl[nx:]
+        self.H = np.zeros((nx, nx))
+        self.diag = self.H.reshape(-1)[:: nx + 1]
+        self.h = np.zeros(nx)
+        self.c_order = problem.Gs.flags.c_contiguous
+        self.sq = np.empty_like(problem.Gs[top])  # the layout of the general path's temporary
+        self.curvature = np.empty(nx)
+
+
+def _effort_curvature(Gs: Array, plan: Any, weights: Array, h_ref: float) -> float:
+    """:func:`~varact.allocation.formulation.effort_curvature` into the plan's buffers."""
+    rows = Gs if plan.whole_top else Gs[plan.top]
+    np.multiply(rows, rows, out=plan.sq)
+    np.dot(weights, plan.sq, out=plan.curvature)
+    curvature = plan.curvature.tolist()
+    largest = max(curvature)
+    if not largest > 0:
+        return h_ref
+    return max(min(curvature), EFFORT_FLOOR * largest)
+
+
+def _solve(backend: Any, H: Array, h: Array, C: Array, bu: Array, bl: Array, nx: int):
+    """``(x, status, iterations)`` from an exact backend (DAQP's persistent model directly)."""
+    stacked = getattr(backend, "solve_stacked", None)
+    if stacked is not None:
+        return stacked(H, h, C, bu, bl)
+    solution = backend.solve(H, h, bl[:nx], bu[:nx], C, bl[nx:], bu[nx:])
+    return solution.x, solution.status, solution.iterations
+
+
+def _admissible(x: Array, bl: Array, bu: Array, C: Array) -> bool:
+    """True when ``x`` is finite and within the bounds and bands as the general check says.
+
+    First an absolute test (violation <= FEASIBILITY_TOL, stricter than the general relative
+    one); the general :func:`~varact.allocation.solution_check.violation` only if it fails.
+    """
+    nx = x.shape[0]
+    if nx + C.shape[0] <= _PYTHON_CHECK:
+        values = x.tolist()
+        total = sum(values)
+        if total - total == 0.0:  # finite
+            if C.shape[0]:
+                values += np.dot(C, x).tolist()
+            tol = FEASIBILITY_TOL
+            for value, low, high in zip(values, bl.tolist(), bu.tolist(), strict=True):
+                if not low - tol <= value <= high + tol:
+                    break
+            else:
+                return True
+    return violation(x, bl[:nx], bu[:nx], C, bl[nx:], bu[nx:]) <= FEASIBILITY_TOL
+
+
+def _result(allocator: Any, problem: AllocationProblem, x: Array, started: float,
+            solving: float) -> AllocationResult | None:
+    """The guarded result for scaled forces ``x`` (what the general path returns for it)."""
+    if problem.free.size == problem.n:
+        forces = x * problem.scale_x
+    else:
+        forces = problem.fixed_forces.copy()
+        forces[problem.free] = x * problem.scale_x
+    total = sum(forces.tolist())
+    if total - total != 0.0:  # overflow: the general guard falls back
+        return None
+    np.maximum(forces, problem.lo, out=forces)
+    np.minimum(forces, problem.hi, out=forces)
+    notes = problem.notes
+    if notes:
+        notes = tuple(dict.fromkeys(notes))
+    allocator.stats["calls"] += 1
+    return AllocationResult(forces, problem, Status.OPTIMAL, allocator.name,
+                            allocator.solver_name, solving - started, perf_counter() - solving,
+                            (), None, notes, {"solves": 1})
+
+
+def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
+    """``qp`` weighted on ``problem`` by the hot path.
+
+    Returns the result, or ``(backend, x, status, iterations)``, what the backend answered,
+    when the hot path does not take that answer (for the general path to judge, see
+    :meth:`~varact.allocation.constrained.BackendAllocator._allocate_hot`). The caller has
+    checked that the problem has no dead zone and no L1 effort, that some force is free, and
+    that the allocator's backend is exact.
+    """
+    started = perf_counter()
+    Gs = problem.Gs
+    plan = allocator._plans.get(problem.structure)
+    if plan is None or plan.c_order != Gs.flags.c_contiguous:
+        plan = allocator._plans[problem.structure] = WeightedPlan(
+            problem, allocator.gamma, allocator.effort)
+    effort = allocator.effort
+    mu = effort * _effort_curvature(Gs, plan, plan.rho_top, problem.h_ref)
+    Gw, H, g = plan.Gw, plan.H, plan.g
+    np.multiply(Gs, plan.rho, out=Gw)
+    np.dot(Gs.T, Gw, out=H)
+    e_x = problem.e_x
+    np.multiply(e_x, mu, out=plan.effort_diag)
+    np.add(plan.diag, plan.effort_diag, out=plan.diag)
+    np.dot(Gw.T, problem.ts, out=g)
+    if problem.has_preferred:
+        g += mu * (e_x * problem.xp)
+    top = problem.h_ref * plan.scale
+    inv = 1.0 / top if top > 0 else 1.0
+    np.multiply(H, inv, out=H)
+    np.multiply(g, -inv, out=g)
+    lo, hi = problem.lo_x, problem.hi_x
+    solving = perf_counter()
+    backend = allocator.backend
+    x, status, iterations = _solve(backend, H, g, plan.no_rows, hi, lo, H.shape[0])
+    if x is not None and status == "optimal" and _admissible(x, lo, hi, plan.no_rows):
+        result = _result(allocator, problem, x, started, solving)
+        if result is not None:
+            return result
+    return backend, x, status, iterations
+
+
+def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
+    """``hqp``'s optimistic QP (every level a band around its target) by the hot path.
+
+    Returns the result, or what the backend answered (as :func:`allocate_weighted`; the
+    general path then goes level by level if that QP was infeasible), or None when the general
+    path would not try that QP first (more rows than forces, a row that cannot be held). The
+    caller has checked what :func:`allocate_weighted` needs.
+    """
+    started = perf_counter()
+    m, nx = problem.Gs.shape
+    if m > nx:  # more equality rows than forces: the general path goes level by level
+        return None
+    Gs = problem.Gs
+    plan = allocator._plans.get(problem.structure)
+    if plan is None or plan.c_order != Gs.flags.c_contiguous:
+        plan = allocator._plans[problem.structure] = BandedPlan(problem, allocator.effort)
+    norms = plan.norms
+    np.sqrt(problem.row_norms_squared, out=norms)
+    values = norms.tolist()
+    largest = max(values)
+    if not largest > 0 or min(values) <= 1e-12 * largest:
+        return None  # a row that cannot be held: the general path decides
+    C = plan.C
+    np.divide(Gs, plan.norms_col, out=C)
+    band = allocator.band
+    np.divide(problem.ts, norms, out=plan.bu_c)
+    np.subtract(plan.bu_c, band, out=plan.bl_c)
+    np.add(plan.bu_c, band, out=plan.bu_c)
+    np.copyto(plan.bu_x, problem.hi_x)
+    np.copyto(plan.bl_x, problem.lo_x)
+    effort = allocator.effort
+    mu = effort * _effort_curvature(Gs, plan, plan.w_top, problem.h_ref)
+    top = problem.h_ref * plan.scale
+    inv = 1.0 / top if top > 0 else 1.0
+    e_x = problem.e_x
+    np.multiply(e_x, mu, out=plan.diag)
+    np.multiply(plan.diag, inv, out=plan.diag)
+    h = plan.h
+    if problem.has_preferred:
+        h = mu * (e_x * problem.xp)
+        h *= -inv
+    solving = perf_counter()
+    backend = allocator.backend
+    x, status, iterations = _solve(backend, plan.H, h, C, plan.bu, plan.bl, nx)
+    if x is not None and status == "optimal" and _admissible(x, plan.bl, plan.bu, C):
+        result = _result(allocator, problem, x, started, solving)
+        if result is not None:
+            return result
+    return backend, x, status, iterations
