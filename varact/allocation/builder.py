@@ -191,9 +191,7 @@ class ProblemBuilder:
             d = as_finite_array("efficiency", efficiency, (n,))
             if d.min() < 0 or d.max() > 1:
                 raise ValidationError("efficiency", "values in [0, 1]", d)
-        MinvA = self.M_inv @ A_arr
-        Minv_n = self.M_inv @ n_vec
-        tasks = []
+        rows = []
         for item in guidance_tasks(task_stack):
             name = str(item.name)
             S = as_finite_array(f"task {name!r}: S", item.S)
@@ -222,13 +220,40 @@ class ProblemBuilder:
                 if weights.shape != (k,) or (weights <= 0).any():
                     raise ValidationError(f"task {name!r}: weight",
                                           f"a positive scalar or ({k},) array", weight)
-            tasks.append(Task.from_checked(name, S @ MinvA, target + S @ Minv_n, int(priority),
-                                           weights))
-        if not tasks:
+            rows.append((name, S, target, int(priority), weights))
+        if not rows:
             raise ValidationError("tasks", "at least one task", "an empty task stack")
+        G, t, slices = stacked_rows([row[1] for row in rows], [row[2] for row in rows],
+                                    [row[3] for row in rows], self.M_inv @ A_arr,
+                                    self.M_inv @ n_vec)
+        tasks = tuple(Task.from_checked(name, G[rows_i], t[rows_i], priority, weights)
+                      for (name, _S, _target, priority, weights), rows_i
+                      in zip(rows, slices, strict=True))
         weight, linear = self._effort(d)
-        return AllocationProblem.from_checked(tuple(tasks), self.limits, previous_a, weight,
-                                              linear, self.preferred, d, A_arr)
+        return AllocationProblem.from_checked(tasks, self.limits, previous_a, weight, linear,
+                                              self.preferred, d, A_arr, stacked=(G, t))
+
+
+def stacked_rows(S_list: list[Any], targets: list[Any], priorities: list[int], MinvA: Any,
+                 Minv_n: Any) -> tuple[Any, Any, list[slice]]:
+    """The task rows on the forces, stacked by priority: ``G = S M^-1 A``, ``t = y_d + S M^-1 n``.
+
+    The selections ``S`` (k x r) of all tasks are stacked most important first (stable within
+    a level) and multiplied once, so that :class:`~varact.control.workspace.ProblemWorkspace`,
+    which refills the same stack in place, computes the same rows to the last bit. Returns
+    ``G`` (m x n), ``t`` (m,) and the rows of each task (input order).
+    """
+    order = sorted(range(len(priorities)), key=lambda i: priorities[i])
+    slices: list[slice] = [slice(0, 0)] * len(order)
+    start = 0
+    for i in order:
+        size = S_list[i].shape[0]
+        slices[i] = slice(start, start + size)
+        start += size
+    S = np.concatenate([S_list[i] for i in order])
+    G = np.dot(S, MinvA)
+    t = np.concatenate([targets[i] for i in order]) + np.dot(S, Minv_n)
+    return G, t, slices
 
 
 def problem_from_tasks(

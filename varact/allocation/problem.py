@@ -21,6 +21,7 @@ wins over the rate limit: the window collapses onto the nearest bound, and :attr
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -137,6 +138,7 @@ class AllocationProblem:
         "lost",
         "lower",
         "_limits",
+        "_buffers",
         "n",
         "notes",
         "preferred",
@@ -229,6 +231,7 @@ class AllocationProblem:
         preferred: Array | None = None,
         efficiency: Array | None = None,
         actuation: Array | None = None,
+        stacked: tuple[Array, Array] | None = None,
     ) -> AllocationProblem:
         """Assemble a problem from parts that are already checked (no validation).
 
@@ -236,11 +239,13 @@ class AllocationProblem:
         :class:`~varact.allocation.ProblemBuilder`: ``tasks`` is a non-empty tuple of tasks with
         ``limits.n`` columns, ``previous`` is given when ``limits.step`` is, the effort arrays
         have shape (n,) with positive quadratic and non-negative linear weights, and
-        ``efficiency`` is in [0, 1]. Anything else gives undefined results.
+        ``efficiency`` is in [0, 1]. Anything else gives undefined results. ``stacked`` is
+        ``(G, target)`` when the caller has stacked the task rows already (most important
+        first, stable within a level; the tasks' arrays may be views of them).
         """
         problem = cls.__new__(cls)
         problem._assemble(tasks, limits, previous, effort_weight, effort_linear, preferred,
-                          efficiency, actuation)
+                          efficiency, actuation, stacked)
         return problem
 
     def _assemble(
@@ -253,6 +258,7 @@ class AllocationProblem:
         preferred: Array | None,
         efficiency: Array | None,
         actuation: Array | None,
+        stacked: tuple[Array, Array] | None = None,
     ) -> None:
         n = limits.n
         self.n = n
@@ -270,6 +276,7 @@ class AllocationProblem:
         self.efficiency = efficiency
         self.actuation = actuation
         self._limits = limits
+        self._buffers: _RefreshBuffers | None = None
         notes = self._apply_rate_window(previous)
 
         # tasks stacked by priority (stable)
@@ -277,8 +284,11 @@ class AllocationProblem:
             ordered = list(task_list)
         else:
             ordered = sorted(task_list, key=lambda task: task.priority)
-        self.G = np.vstack([t.G for t in ordered])
-        self.target = np.concatenate([t.target for t in ordered])
+        if stacked is None:
+            self.G = np.vstack([t.G for t in ordered])
+            self.target = np.concatenate([t.target for t in ordered])
+        else:
+            self.G, self.target = stacked
         self.row_weights = np.concatenate([t.weights for t in ordered])
         levels: list[int] = []
         level_rows: list[slice] = []
@@ -317,17 +327,21 @@ class AllocationProblem:
             self.hi = hi = np.minimum(np.maximum(window_hi, limits.lower), limits.upper)
             # a window entirely outside the bounds pins the force at a bound (lo == hi): only
             # then can there be a conflict to report
-            if (lo == hi).any() and ((window_hi < limits.lower)
-                                     | (window_lo > limits.upper)).any():
-                conflict = (window_hi < limits.lower) | (window_lo > limits.upper)
-                notes.append(
-                    "rate limit conflicts with the bounds for force(s) "
-                    f"{np.flatnonzero(conflict).tolist()}: the bounds win"
-                )
+            if (lo == hi).any():
+                notes = self._conflict_notes(window_lo, window_hi)
         else:
             self.lo = limits.lower
             self.hi = limits.upper
         return notes
+
+    def _conflict_notes(self, window_lo: Array, window_hi: Array) -> list[str]:
+        """The note on forces whose rate-limit window lies outside the bounds (or none)."""
+        limits = self._limits
+        conflict = (window_hi < limits.lower) | (window_lo > limits.upper)
+        if not conflict.any():
+            return []
+        return ["rate limit conflicts with the bounds for force(s) "
+                f"{np.flatnonzero(conflict).tolist()}: the bounds win"]
 
     def _refresh(self, previous: Array | None) -> None:
         """Recompute what depends on the task rows and the previous command, in place.
@@ -336,35 +350,101 @@ class AllocationProblem:
         into the rows of :attr:`G` and :attr:`target` (and the same values into the tasks'
         own arrays), keeping the tasks, their priorities and weights, the efficiencies and the
         limits; ``previous`` obeys the rules of :meth:`from_checked`. The result is the problem
-        :meth:`from_checked` would assemble from the same parts. A problem refreshed this way
-        must not be shared with a caller that keeps it between steps.
+        :meth:`from_checked` would assemble from the same parts, to the last bit. The derived
+        arrays (bounds, scaled rows, row norms) are rewritten in buffers kept by the problem,
+        so a problem refreshed this way must not be shared with a caller that keeps it (or
+        its arrays) between steps.
         """
         self.previous = previous
-        rate_limited = self._limits.step is not None
-        if rate_limited:
-            self.notes = tuple(self._apply_rate_window(previous))
-        if self.efficiency is None:  # the lost set follows the rows: start again
-            self.lost = ~self.G.any(axis=0)
+        if self.efficiency is None or self.free.size == 0:
+            # the lost set follows the rows (or nothing is free): start again
+            if self._limits.step is not None:
+                self.notes = tuple(self._apply_rate_window(previous))
+            if self.efficiency is None:
+                self.lost = ~self.G.any(axis=0)
             self._prepare_scaled()
             return
+        buffers = self._buffers
+        if buffers is None:
+            buffers = self._buffers = _RefreshBuffers(self)
         # efficiencies fixed, so is the lost set: only the rows and the rate window change
+        limits = self._limits
         s = self.scale_x
         free = self.free
-        if free.size == self.n:
-            self.Gs = self.G * s
-            if rate_limited:
-                self.lo_x = self.lo / s
-                self.hi_x = self.hi / s
-        else:
-            self.Gs = self.G[:, free] * s
-            if rate_limited:
-                fixed = np.zeros(self.n)
-                for i in np.flatnonzero(self.lost):
-                    fixed[i] = _nearest_to_zero(self.lo[i], self.hi[i], self.dead_zones[i])
+        all_free = free.size == self.n
+        if limits.step is not None:
+            window, bounds = buffers.window, buffers.bounds
+            np.add(previous, buffers.steps, out=window)  # previous -+ step
+            np.maximum(window, limits.lower, out=bounds)
+            np.minimum(bounds, limits.upper, out=bounds)
+            self.lo, self.hi = buffers.lo, buffers.hi
+            lo_list, hi_list = bounds.tolist()
+            if any(low == high for low, high in zip(lo_list, hi_list, strict=True)):
+                self.notes = tuple(self._conflict_notes(window[0], window[1]))
+            else:
+                self.notes = ()
+            if all_free:
+                np.divide(bounds, s, out=buffers.bounds_x)
+            else:
+                fixed = buffers.fixed
+                for i in buffers.lost_indices:
+                    fixed[i] = _nearest_to_zero(lo_list[i], hi_list[i], self.dead_zones[i])
                 self.fixed_forces = fixed
-                self.lo_x = self.lo[free] / s
-                self.hi_x = self.hi[free] / s
-        self._prepare_rows()
+                np.take(bounds, free, axis=1, out=buffers.bounds_x)
+                np.divide(buffers.bounds_x, s, out=buffers.bounds_x)
+            self.lo_x, self.hi_x = buffers.lo_x, buffers.hi_x
+        Gs = buffers.Gs
+        if all_free:
+            np.multiply(self.G, s, out=Gs)
+        else:
+            np.take(self.G, free, axis=1, out=Gs)
+            np.multiply(Gs, s, out=Gs)
+        self.Gs = Gs
+        self._prepare_rows_in_place(buffers)
+
+    def _prepare_rows_in_place(self, buffers: _RefreshBuffers) -> None:
+        """:meth:`_prepare_rows` into ``buffers`` (the same arithmetic, fewer array calls).
+
+        Large, non-finite, all-zero or out-of-range rows take :meth:`_prepare_rows` itself
+        (which refuses the last two with the task named).
+        """
+        Gs = self.Gs
+        if Gs.size > _PYTHON_MAX:
+            self._prepare_rows()
+            return
+        values = Gs.ravel("K").tolist()
+        total = sum(values)
+        if not math.isfinite(total):
+            self._prepare_rows()
+            return
+        top = max(map(abs, values))
+        if top == 0.0:
+            self._prepare_rows()
+            return
+        exponent = math.frexp(top)[1]
+        target = self.target
+        # max |ts| <= TARGET_RANGE with ts = target / 2**exponent (exact)
+        limit = math.ldexp(TARGET_RANGE, exponent) if exponent < 700 else math.inf
+        if not max(map(abs, target.tolist())) <= limit:
+            self._prepare_rows()
+            return
+        self.task_exponent = exponent
+        ts = buffers.ts
+        if -1000 < exponent < 1000:  # 2**-exponent is a normal number: the product is exact
+            factor = 2.0 ** -exponent
+            np.multiply(Gs, factor, out=Gs)
+            np.multiply(target, factor, out=ts)
+        else:
+            np.ldexp(Gs, -exponent, out=Gs)
+            np.ldexp(target, -exponent, out=ts)
+        self.ts = ts
+        norms = buffers.norms
+        np.multiply(Gs, Gs, out=buffers.squares)
+        np.add.reduce(buffers.squares, axis=1, out=norms)
+        h_ref = float(self.row_weights @ norms) / self.free.size
+        self.h_ref = h_ref if h_ref > 0 else 1.0
+        self._normalised = None
+        self._row_norms_squared = norms
 
     def _prepare_scaled(self) -> None:
         """Precompute the scaled, reduced form the QP allocators work in.
@@ -568,6 +648,16 @@ class AllocationProblem:
             force_scale=self.force_scale,
         )
 
+    def __getstate__(self) -> dict[str, object]:
+        """Pickle every attribute but the refresh buffers (views of each other)."""
+        state = {name: getattr(self, name) for name in self.__slots__ if hasattr(self, name)}
+        state["_buffers"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        for name, value in state.items():
+            setattr(self, name, value)
+
     def __repr__(self) -> str:
         names = ", ".join(f"{t.name}(p{t.priority})" for t in self.tasks)
         return f"AllocationProblem(n={self.n}, tasks=[{names}])"
@@ -575,6 +665,37 @@ class AllocationProblem:
 
 #: Largest target accepted, relative to max |G_ij s_j| (see _normalise_task_scale).
 TARGET_RANGE = 1e100
+
+#: Above this many task-row entries an in-place refresh normalises them with numpy.
+_PYTHON_MAX = 64
+
+
+class _RefreshBuffers:
+    """The arrays :meth:`AllocationProblem._refresh` rewrites in place, made at its first call.
+
+    Each buffer has the memory layout of the array the general path would allocate (the
+    allocators' BLAS products sum in an order that follows the layout).
+    """
+
+    __slots__ = ("Gs", "bounds", "bounds_x", "fixed", "hi", "hi_x", "lo", "lo_x",
+                 "lost_indices", "norms", "squares", "steps", "ts", "window")
+
+    def __init__(self, problem: AllocationProblem) -> None:
+        n, nx = problem.n, problem.free.size
+        step = problem._limits.step
+        if step is not None:
+            self.steps = np.vstack((-step, step))
+            self.window = np.empty((2, n))
+            self.bounds = np.empty((2, n))
+            self.lo, self.hi = self.bounds
+            self.bounds_x = np.empty((2, nx))
+            self.lo_x, self.hi_x = self.bounds_x
+        self.fixed = problem.fixed_forces.copy()
+        self.lost_indices = np.flatnonzero(problem.lost).tolist()
+        self.Gs = np.empty_like(problem.Gs)
+        self.squares = np.empty_like(problem.Gs)
+        self.ts = np.empty_like(problem.target)
+        self.norms = np.empty(problem.G.shape[0])
 
 #: shared index and zero arrays per size (read-only)
 _ALL: dict[int, NDArray[np.intp]] = {}

@@ -8,7 +8,8 @@ with the sideslip), the targets, the bias and the previous command change. A
 :class:`~varact.allocation.ProblemBuilder`, and afterwards writes the new rows into that
 problem's own arrays with the same arithmetic the builder uses (``G = S M^-1 A`` and
 ``t = y_d + S M^-1 n`` per task), then lets the problem recompute what depends on them. No
-Task or AllocationProblem object is built on that path.
+Task or AllocationProblem object is built on that path, and the problem's derived arrays are
+rewritten in buffers it keeps (:meth:`AllocationProblem._refresh`).
 """
 
 from __future__ import annotations
@@ -46,8 +47,8 @@ class ProblemWorkspace:
         workspace's life.
     """
 
-    __slots__ = ("_Minv", "_MinvA", "_rows", "_stacked", "guidance_rows", "key", "names",
-                 "order", "priorities", "problem", "structure")
+    __slots__ = ("_Minv", "_MinvA", "_S", "_rows", "_targets", "_term", "_sorted", "guidance_rows",
+                 "key", "names", "order", "priorities", "problem", "structure")
 
     def __init__(self, builder: ProblemBuilder, tasks: tuple[Any, ...], bias: Array, A: Array,
                  previous: Array | None, efficiency: Array) -> None:
@@ -55,8 +56,7 @@ class ProblemWorkspace:
         self.structure = structure_of(tasks)
         self.key = efficiency.tobytes()
         self._Minv = builder.M_inv
-        self._MinvA = builder.M_inv @ A
-        problem = self.problem
+        self._MinvA = builder.M_inv @ A  # as ProblemBuilder.build computes it
         # where each task's rows sit in the stacked (priority-ordered) arrays
         order = sorted(range(len(tasks)), key=lambda i: tasks[i].priority)
         starts = [0] * len(tasks)
@@ -66,6 +66,8 @@ class ProblemWorkspace:
             row += tasks[i].S.shape[0]
         self._rows = tuple(slice(start, start + task.S.shape[0])
                            for start, task in zip(starts, tasks, strict=True))
+        #: the guidance order is the priority order (the usual case: one concatenation)
+        self._sorted = order == sorted(order)
         #: stacked row of each guidance-order row (None: the same order)
         index = np.concatenate([np.arange(r.start, r.stop) for r in self._rows])
         self.order = None if (index == np.arange(index.size)).all() else index
@@ -73,25 +75,32 @@ class ProblemWorkspace:
         self.priorities = tuple(int(task.priority) for task in tasks)
         #: rows of each task in guidance order
         self.guidance_rows = _consecutive_rows(tasks)
-        # the tasks' own arrays become views of the stacked rows: one write updates both
-        views = []
-        for alloc_task, rows in zip(problem.tasks, self._rows, strict=True):
-            object.__setattr__(alloc_task, "G", problem.G[rows])
-            object.__setattr__(alloc_task, "target", problem.target[rows])
-            views.append((alloc_task.G, alloc_task.target))
-        self._stacked = tuple(views)
+        # the guidance selections and targets, stacked by priority (ProblemBuilder's stack)
+        self._S = np.empty((row, builder.r))
+        self._targets = np.empty(row)
+        self._term = np.empty(row)
 
     def refill(self, tasks: tuple[Any, ...], bias: Array, previous: Array | None
                ) -> AllocationProblem:
-        """The problem for this step's ``tasks`` (same structure), bias and previous command."""
+        """The problem for this step's ``tasks`` (same structure), bias and previous command.
+
+        The arithmetic of :func:`~varact.allocation.builder.stacked_rows`, into the problem's
+        own arrays (the tasks' arrays are views of them): ``G = S M^-1 A``,
+        ``t = y_d + S M^-1 n`` for the stacked ``S``.
+        """
         problem = self.problem
-        MinvA = self._MinvA
-        Minv_n = self._Minv @ bias
-        for task, (G, target) in zip(tasks, self._stacked, strict=True):
-            S = task.S
-            np.matmul(S, MinvA, out=G)
-            np.add(task.target, S @ Minv_n, out=target)
-        total = float(problem.target.sum())
+        S, targets = self._S, self._targets
+        if self._sorted:
+            np.concatenate([task.S for task in tasks], out=S)
+            np.concatenate([task.target for task in tasks], out=targets)
+        else:
+            for task, rows in zip(tasks, self._rows, strict=True):
+                S[rows] = task.S
+                targets[rows] = task.target
+        np.dot(S, self._MinvA, out=problem.G)
+        np.dot(S, np.dot(self._Minv, bias), out=self._term)
+        np.add(targets, self._term, out=problem.target)
+        total = sum(problem.target.tolist())
         if not math.isfinite(total):
             raise GuidanceError(f"non-finite allocation target {problem.target}")
         problem._refresh(previous)
