@@ -44,6 +44,16 @@ Array = NDArray[np.float64]
 #: Above this many checked values the point is checked with numpy rather than in Python.
 _PYTHON_CHECK = 32
 
+_add, _divide, _dot, _multiply = np.add, np.divide, np.dot, np.multiply
+
+
+def _uniform(plan: Any, weights: Array) -> bool:
+    """True when every effort weight is 1 (remembered for the last weight array seen)."""
+    if weights is not plan.weights:
+        plan.weights = weights
+        plan.uniform = all(w == 1.0 for w in weights.tolist())
+    return plan.uniform
+
 
 class WeightedPlan:
     """Buffers and constants of ``qp``'s weighted QP for one problem structure.
@@ -57,7 +67,7 @@ class WeightedPlan:
     """
 
     __slots__ = ("Gw", "H", "c_order", "curvature", "diag", "effort_diag", "g", "no_rows", "rho",
-                 "rho_top", "scale", "sq", "top", "whole_top")
+                 "rho_top", "scale", "top", "uniform", "weights", "whole_top")
 
     def __init__(self, problem: AllocationProblem, gamma: float, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -76,10 +86,11 @@ class WeightedPlan:
         self.H = np.empty((nx, nx))
         self.diag = self.H.reshape(-1)[:: nx + 1]
         self.g = np.empty(nx)
-        self.sq = np.empty_like(Gs[top])
         self.curvature = np.empty(nx)
         self.effort_diag = np.empty(nx)
         self.no_rows = np.zeros((0, nx))
+        self.weights: Array | None = None  # the effort weights last seen, and whether all 1
+        self.uniform = False
 
 
 class BandedPlan:
@@ -94,7 +105,8 @@ class BandedPlan:
     """
 
     __slots__ = ("C", "H", "bl", "bl_c", "bl_x", "bu", "bu_c", "bu_x", "c_order", "curvature",
-                 "diag", "h", "norms", "norms_col", "scale", "sq", "top", "w_top", "whole_top")
+                 "diag", "h", "norms", "norms_col", "scale", "top", "uniform", "w_top", "weights",
+                 "whole_top")
 
     def __init__(self, problem: AllocationProblem, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -115,19 +127,23 @@ class BandedPlan:
         self.diag = self.H.reshape(-1)[:: nx + 1]
         self.h = np.zeros(nx)
         self.c_order = problem.Gs.flags.c_contiguous
-        self.sq = np.empty_like(problem.Gs[top])  # the layout of the general path's temporary
         self.curvature = np.empty(nx)
+        self.weights: Array | None = None  # the effort weights last seen, and whether all 1
+        self.uniform = False
 
 
-def _effort_curvature(Gs: Array, plan: Any, weights: Array, h_ref: float) -> float:
-    """:func:`~varact.allocation.formulation.effort_curvature` into the plan's buffers."""
-    rows = Gs if plan.whole_top else Gs[plan.top]
-    np.multiply(rows, rows, out=plan.sq)
-    np.dot(weights, plan.sq, out=plan.curvature)
+def _effort_curvature(problem: AllocationProblem, plan: Any, weights: Array) -> float:
+    """:func:`~varact.allocation.formulation.effort_curvature` into the plan's buffers.
+
+    The squared rows come from the problem (:attr:`AllocationProblem.squares`, the same
+    values as the general path's ``rows * rows``).
+    """
+    squares = problem.squares
+    _dot(weights, squares if plan.whole_top else squares[plan.top], plan.curvature)
     curvature = plan.curvature.tolist()
     largest = max(curvature)
     if not largest > 0:
-        return h_ref
+        return problem.h_ref
     return max(min(curvature), EFFORT_FLOOR * largest)
 
 
@@ -200,20 +216,23 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
         plan = allocator._plans[problem.structure] = WeightedPlan(
             problem, allocator.gamma, allocator.effort)
     effort = allocator.effort
-    mu = effort * _effort_curvature(Gs, plan, plan.rho_top, problem.h_ref)
-    Gw, H, g = plan.Gw, plan.H, plan.g
-    np.multiply(Gs, plan.rho, out=Gw)
-    np.dot(Gs.T, Gw, out=H)
+    mu = effort * _effort_curvature(problem, plan, plan.rho_top)
+    Gw, H, g, diag = plan.Gw, plan.H, plan.g, plan.diag
+    _multiply(Gs, plan.rho, Gw)
+    _dot(Gs.T, Gw, H)
     e_x = problem.e_x
-    np.multiply(e_x, mu, out=plan.effort_diag)
-    np.add(plan.diag, plan.effort_diag, out=plan.diag)
-    np.dot(Gw.T, problem.ts, out=g)
+    if _uniform(plan, e_x):  # mu * 1.0 is mu
+        _add(diag, mu, diag)
+    else:
+        _multiply(e_x, mu, plan.effort_diag)
+        _add(diag, plan.effort_diag, diag)
+    _dot(Gw.T, problem.ts, g)
     if problem.has_preferred:
         g += mu * (e_x * problem.xp)
     top = problem.h_ref * plan.scale
     inv = 1.0 / top if top > 0 else 1.0
-    np.multiply(H, inv, out=H)
-    np.multiply(g, -inv, out=g)
+    _multiply(H, inv, H)
+    _multiply(g, -inv, g)
     lo, hi = problem.lo_x, problem.hi_x
     solving = perf_counter()
     backend = allocator.backend
@@ -248,20 +267,23 @@ def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
     if not largest > 0 or min(values) <= 1e-12 * largest:
         return None  # a row that cannot be held: the general path decides
     C = plan.C
-    np.divide(Gs, plan.norms_col, out=C)
+    _divide(Gs, plan.norms_col, C)
     band = allocator.band
-    np.divide(problem.ts, norms, out=plan.bu_c)
-    np.subtract(plan.bu_c, band, out=plan.bl_c)
-    np.add(plan.bu_c, band, out=plan.bu_c)
+    _divide(problem.ts, norms, plan.bu_c)
+    np.subtract(plan.bu_c, band, plan.bl_c)
+    _add(plan.bu_c, band, plan.bu_c)
     np.copyto(plan.bu_x, problem.hi_x)
     np.copyto(plan.bl_x, problem.lo_x)
     effort = allocator.effort
-    mu = effort * _effort_curvature(Gs, plan, plan.w_top, problem.h_ref)
+    mu = effort * _effort_curvature(problem, plan, plan.w_top)
     top = problem.h_ref * plan.scale
     inv = 1.0 / top if top > 0 else 1.0
     e_x = problem.e_x
-    np.multiply(e_x, mu, out=plan.diag)
-    np.multiply(plan.diag, inv, out=plan.diag)
+    if _uniform(plan, e_x):
+        plan.diag.fill(mu * inv)  # (0 + mu * 1.0) * inv
+    else:
+        _multiply(e_x, mu, plan.diag)
+        _multiply(plan.diag, inv, plan.diag)
     h = plan.h
     if problem.has_preferred:
         h = mu * (e_x * problem.xp)

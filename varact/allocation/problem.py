@@ -114,6 +114,7 @@ class AllocationProblem:
         "fixed_forces",
         "_normalised",
         "_row_norms_squared",
+        "_squares",
         "free",
         "has_dead_zones",
         "has_linear_effort",
@@ -374,9 +375,9 @@ class AllocationProblem:
         all_free = free.size == self.n
         if limits.step is not None:
             window, bounds = buffers.window, buffers.bounds
-            np.add(previous, buffers.steps, out=window)  # previous -+ step
-            np.maximum(window, limits.lower, out=bounds)
-            np.minimum(bounds, limits.upper, out=bounds)
+            _add(previous, buffers.steps, window)  # previous -+ step
+            _maximum(window, limits.lower, out=bounds)
+            _minimum(bounds, limits.upper, out=bounds)
             self.lo, self.hi = buffers.lo, buffers.hi
             lo_list, hi_list = bounds.tolist()
             if any(low == high for low, high in zip(lo_list, hi_list, strict=True)):
@@ -384,21 +385,21 @@ class AllocationProblem:
             else:
                 self.notes = ()
             if all_free:
-                np.divide(bounds, s, out=buffers.bounds_x)
+                _divide(bounds, s, buffers.bounds_x)
             else:
                 fixed = buffers.fixed
                 for i in buffers.lost_indices:
                     fixed[i] = _nearest_to_zero(lo_list[i], hi_list[i], self.dead_zones[i])
                 self.fixed_forces = fixed
                 np.take(bounds, free, axis=1, out=buffers.bounds_x)
-                np.divide(buffers.bounds_x, s, out=buffers.bounds_x)
+                _divide(buffers.bounds_x, s, buffers.bounds_x)
             self.lo_x, self.hi_x = buffers.lo_x, buffers.hi_x
         Gs = buffers.Gs
         if all_free:
-            np.multiply(self.G, s, out=Gs)
+            _multiply(self.G, s, Gs)
         else:
             np.take(self.G, free, axis=1, out=Gs)
-            np.multiply(Gs, s, out=Gs)
+            _multiply(Gs, s, Gs)
         self.Gs = Gs
         self._prepare_rows_in_place(buffers)
 
@@ -432,19 +433,20 @@ class AllocationProblem:
         ts = buffers.ts
         if -1000 < exponent < 1000:  # 2**-exponent is a normal number: the product is exact
             factor = 2.0 ** -exponent
-            np.multiply(Gs, factor, out=Gs)
-            np.multiply(target, factor, out=ts)
+            _multiply(Gs, factor, Gs)
+            _multiply(target, factor, ts)
         else:
             np.ldexp(Gs, -exponent, out=Gs)
             np.ldexp(target, -exponent, out=ts)
         self.ts = ts
         norms = buffers.norms
-        np.multiply(Gs, Gs, out=buffers.squares)
-        np.add.reduce(buffers.squares, axis=1, out=norms)
+        _multiply(Gs, Gs, buffers.squares)
+        _add.reduce(buffers.squares, 1, None, norms)
         h_ref = float(self.row_weights @ norms) / self.free.size
         self.h_ref = h_ref if h_ref > 0 else 1.0
         self._normalised = None
         self._row_norms_squared = norms
+        self._squares = buffers.squares
 
     def _prepare_scaled(self) -> None:
         """Precompute the scaled, reduced form the QP allocators work in.
@@ -505,12 +507,14 @@ class AllocationProblem:
         """Normalise the task scale; row norms and task Hessian mean diagonal ``h_ref``."""
         self._normalise_task_scale()
         Gs = self.Gs
-        norms_squared = (Gs * Gs).sum(axis=1)
+        squares = Gs * Gs
+        norms_squared = squares.sum(axis=1)
         size = self.free.size
         h_ref = float(self.row_weights @ norms_squared) / size if size else 0.0
         self.h_ref = h_ref if h_ref > 0 else 1.0
         self._normalised = None
         self._row_norms_squared = norms_squared
+        self._squares = squares
 
     def _normalise_task_scale(self) -> None:
         """Divide :attr:`Gs` and the targets by a power of two near ``max |Gs|`` (exact).
@@ -578,6 +582,11 @@ class AllocationProblem:
     def row_norms_squared(self) -> Array:
         """Squared norms of the rows of :attr:`Gs`."""
         return self._row_norms_squared
+
+    @property
+    def squares(self) -> Array:
+        """``Gs * Gs`` (elementwise), computed with the row norms."""
+        return self._squares
 
     @property
     def held(self) -> NDArray[np.bool_]:
@@ -665,6 +674,9 @@ class AllocationProblem:
 
 #: Largest target accepted, relative to max |G_ij s_j| (see _normalise_task_scale).
 TARGET_RANGE = 1e100
+
+_add, _divide, _maximum, _minimum, _multiply = (np.add, np.divide, np.maximum, np.minimum,
+                                                 np.multiply)
 
 #: Above this many task-row entries an in-place refresh normalises them with numpy.
 _PYTHON_MAX = 64

@@ -30,7 +30,7 @@ Array = NDArray[np.float64]
 
 def structure_of(tasks: tuple[Any, ...]) -> tuple[Any, ...]:
     """What must stay the same for a problem to be refilled: names, rows, priorities, weights."""
-    return tuple((task.name, task.S.shape[0], task.priority, task.weight) for task in tasks)
+    return tuple([(task.name, len(task.S), task.priority, task.weight) for task in tasks])
 
 
 class ProblemWorkspace:
