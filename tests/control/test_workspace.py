@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
 from varact.allocation import ProblemBuilder, get
 from varact.control.workspace import ProblemWorkspace
+from varact.errors import ValidationError
 from varact.guidance.tasks import Task
 
 FIELDS = ("G", "target", "Gs", "lo", "hi", "lo_x", "hi_x", "fixed_forces", "free", "e_x", "c_x",
@@ -53,3 +56,86 @@ def test_refill_equals_a_fresh_build(order, d):
             np.testing.assert_array_equal(a.target, b.target)
         np.testing.assert_array_equal(qp_refilled.allocate(refilled).forces,
                                       qp_fresh.allocate(fresh).forces)
+
+
+def _assert_same_problem(refilled, fresh):
+    for name in FIELDS + ("ts", "squares", "row_norms_squared"):
+        np.testing.assert_array_equal(getattr(refilled, name), getattr(fresh, name), name)
+    assert refilled.h_ref == fresh.h_ref and refilled.notes == fresh.notes
+    assert refilled.task_exponent == fresh.task_exponent
+    assert refilled.structure == fresh.structure
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_refill_equals_a_fresh_build_on_random_structures(seed):
+    """Random sizes, priorities, weights and orders; task scales from 1e-305 to 1e200."""
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(3, 7))
+    d = rng.choice([1.0, 0.5, 0.1], size=n)
+    if seed % 2:
+        d[rng.integers(n)] = 0.0
+    geometry = rng.normal(size=(3, n))
+    A = geometry * d
+    rates = {} if seed % 3 == 0 else {"rate_limits": rng.uniform(5.0, 50.0, n), "dt": 0.02}
+    builder = ProblemBuilder(-rng.uniform(0.5, 3.0, n), rng.uniform(0.5, 3.0, n),
+                             M=np.diag(rng.uniform(0.5, 2.0, 3)), effort="efficiency", **rates)
+    layout = [(f"task{i}", int(rng.integers(1, 3)), int(rng.integers(0, 3)),
+               float(rng.choice([1.0, 2.0]))) for i in range(int(rng.integers(1, 4)))]
+    scale = [1.0, 1e-200, 1e200, 1e-305][seed % 4]  # 1e-305: past the exact-product range
+
+    def stack():
+        return tuple(Task(name, rng.normal(size=(k, 3)) * scale, rng.normal(size=k) * scale,
+                          priority, weight) for name, k, priority, weight in layout)
+
+    previous = rng.uniform(-2, 2, n)
+    workspace = ProblemWorkspace(builder, stack(), rng.normal(size=3), A, previous, d)
+    hot, general = get("qp"), get("qp")
+    for _ in range(15):
+        tasks, bias = stack(), rng.normal(size=3)
+        previous = rng.uniform(-3.0, 3.0, n)
+        fresh = builder.build(tasks, bias, A, previous, d)
+        refilled = workspace.refill(tasks, bias, previous)
+        _assert_same_problem(refilled, fresh)
+        np.testing.assert_array_equal(hot.allocate(refilled).forces,
+                                      general.allocate(fresh).forces)
+
+
+def test_a_refill_refuses_what_a_build_refuses():
+    """A target far beyond what any force produces is refused by both, naming the task."""
+    builder = ProblemBuilder(-np.full(3, 2.0), np.full(3, 2.0), M=np.eye(3))
+    A = np.array([[0.0, 0.866, -0.866], [-1.0, 0.5, 0.5], [-1.0, -1.0, -1.0]])
+    ones = np.ones(3)
+
+    def stack(goal):
+        return (Task("speed", [[1.0, 0.0, 0.0]], [goal], 1, 1.0),)
+
+    workspace = ProblemWorkspace(builder, stack(0.5), np.zeros(3), A, None, ones)
+    for goal in (1e120, -1e300):
+        with pytest.raises(ValidationError, match="speed") as built:
+            builder.build(stack(goal), np.zeros(3), A, None, ones)
+        with pytest.raises(ValidationError, match="speed") as refilled:
+            workspace.refill(stack(goal), np.zeros(3), None)
+        assert str(refilled.value) == str(built.value)
+    # and the workspace still refills afterwards
+    _assert_same_problem(workspace.refill(stack(0.25), np.zeros(3), None),
+                         builder.build(stack(0.25), np.zeros(3), A, None, ones))
+
+
+def test_a_pickled_refilled_problem_refills_like_a_fresh_one():
+    rng = np.random.default_rng(7)
+    d = np.array([1.0, 0.0, 0.6])
+    A = np.array([[0.0, 0.866, -0.866], [-1.0, 0.5, 0.5], [-1.0, -1.0, -1.0]]) * d
+    builder = ProblemBuilder(-np.full(3, 2.0), np.full(3, 2.0), M=np.eye(3),
+                             rate_limits=np.full(3, 20.0), dt=0.01)
+    workspace = ProblemWorkspace(builder, _stack(rng, ("speed", "course", "orientation")),
+                                 np.zeros(3), A, np.zeros(3), d)
+    workspace.refill(_stack(rng, ("speed", "course", "orientation")), np.zeros(3), np.zeros(3))
+    copy = pickle.loads(pickle.dumps(workspace.problem))
+    for _ in range(3):
+        tasks, bias, previous = (_stack(rng, ("speed", "course", "orientation")),
+                                 rng.normal(size=3), rng.uniform(-2, 2, 3))
+        # write this step's rows into the copy's own stacked arrays, as the workspace does
+        copy.G[...] = workspace.refill(tasks, bias, previous).G
+        copy.target[...] = workspace.problem.target
+        copy._refresh(previous)
+        _assert_same_problem(copy, builder.build(tasks, bias, A, previous, d))

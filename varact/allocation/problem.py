@@ -22,6 +22,7 @@ wins over the rate limit: the window collapses onto the nearest bound, and :attr
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -372,7 +373,7 @@ class AllocationProblem:
         limits = self._limits
         s = self.scale_x
         free = self.free
-        all_free = free.size == self.n
+        all_free = buffers.all_free
         if limits.step is not None:
             window, bounds = buffers.window, buffers.bounds
             _add(previous, buffers.steps, window)  # previous -+ step
@@ -380,7 +381,7 @@ class AllocationProblem:
             _minimum(bounds, limits.upper, out=bounds)
             self.lo, self.hi = buffers.lo, buffers.hi
             lo_list, hi_list = bounds.tolist()
-            if any(low == high for low, high in zip(lo_list, hi_list, strict=True)):
+            if any(map(operator.eq, lo_list, hi_list)):  # pinned: maybe a conflict
                 self.notes = tuple(self._conflict_notes(window[0], window[1]))
             else:
                 self.notes = ()
@@ -689,7 +690,7 @@ class _RefreshBuffers:
     allocators' BLAS products sum in an order that follows the layout).
     """
 
-    __slots__ = ("Gs", "bounds", "bounds_x", "fixed", "hi", "hi_x", "lo", "lo_x",
+    __slots__ = ("Gs", "all_free", "bounds", "bounds_x", "fixed", "hi", "hi_x", "lo", "lo_x",
                  "lost_indices", "norms", "squares", "steps", "ts", "window")
 
     def __init__(self, problem: AllocationProblem) -> None:
@@ -702,6 +703,7 @@ class _RefreshBuffers:
             self.lo, self.hi = self.bounds
             self.bounds_x = np.empty((2, nx))
             self.lo_x, self.hi_x = self.bounds_x
+        self.all_free = nx == n
         self.fixed = problem.fixed_forces.copy()
         self.lost_indices = np.flatnonzero(problem.lost).tolist()
         self.Gs = np.empty_like(problem.Gs)
