@@ -45,6 +45,7 @@ Array = NDArray[np.float64]
 _PYTHON_CHECK = 32
 
 _add, _divide, _dot, _multiply = np.add, np.divide, np.dot, np.multiply
+_maximum, _minimum = np.maximum, np.minimum
 
 
 def _uniform(plan: Any, weights: Array) -> bool:
@@ -189,8 +190,8 @@ def _result(allocator: Any, problem: AllocationProblem, x: Array, started: float
     total = sum(forces.tolist())
     if total - total != 0.0:  # overflow: the general guard falls back
         return None
-    np.maximum(forces, problem.lo, out=forces)
-    np.minimum(forces, problem.hi, out=forces)
+    _maximum(forces, problem.lo, out=forces)
+    _minimum(forces, problem.hi, out=forces)
     notes = problem.notes
     if notes:
         notes = tuple(dict.fromkeys(notes))
