@@ -7,6 +7,9 @@ are then replayed, each part timed on the same inputs in the same process:
 
 - ``controller.step``: a fresh :class:`~varact.control.Controller` stepping through the recorded
   states (guidance, problem refill, allocation, target advance);
+- the problem of each step from its guidance tasks: built anew (``ProblemBuilder.build``, what a
+  caller asking for records gets) and refilled in place (``ProblemWorkspace.refill``, what the
+  controller does between law switches);
 - ``qp.allocate`` on the recorded, already built problems;
 - ``hqp.allocate`` on the same problems (two priority levels);
 - the *bare* DAQP solve of the same QPs (what the allocators hand to the solver): a persistent
@@ -72,7 +75,8 @@ def _recorded(steps: int, solver: str) -> dict[str, Any]:
     qp = allocation.get("qp", solver=solver)
     hqp = allocation.get("hqp", solver=solver)
     record: dict[str, Any] = {"t": [], "state": [], "d": [], "problem": [], "qp": [], "hqp": [],
-                              "vehicle": vehicle, "modes": set()}
+                              "tasks": [], "bias": [], "previous": [], "vehicle": vehicle,
+                              "modes": set(), "builder": controller.builder}
     previous = np.zeros(vehicle.n_thrusters)
     dt = controller.dt
     for k in range(steps):
@@ -81,7 +85,10 @@ def _recorded(steps: int, solver: str) -> dict[str, Any]:
         record["t"].append(t)
         record["state"].append(state)
         record["d"].append(d)
+        record["previous"].append(controller.previous_command)
+        record["bias"].append(vehicle.dynamics.bias(state))
         out = controller.step(t, state, d)
+        record["tasks"].append(out.stack.tasks)
         record["modes"].add(out.law)
         record["problem"].append(out.problem)
         record["qp"].append(qp.build(out.problem))
@@ -125,6 +132,42 @@ def _bare_model(qps: list[Any]):
     return call, one_shot
 
 
+class _Pass:
+    """A ``call(k)`` over recorded steps (``steps`` lists the step indices it replays)."""
+
+    def __init__(self, steps: list[int], call) -> None:
+        self.steps = steps
+        self._call = call
+
+    def __call__(self, k: int) -> Any:
+        return self._call(self.steps[k])
+
+
+def _problem_passes(record: dict[str, Any]) -> tuple[_Pass, _Pass]:
+    """Build and refill passes over the recorded steps of the most frequent task structure."""
+    from varact.control.workspace import ProblemWorkspace, structure_of
+
+    builder = record["builder"]
+    structures = [structure_of(tasks) for tasks in record["tasks"]]
+    common = max(set(structures), key=structures.count)
+    steps = [k for k, structure in enumerate(structures) if structure == common]
+    A = [record["vehicle"].geometry * d for d in record["d"]]
+    first = steps[0]
+    workspace = ProblemWorkspace(builder, record["tasks"][first], record["bias"][first],
+                                 A[first], record["previous"][first], record["d"][first])
+    keys = [d.tobytes() for d in record["d"]]
+    steps = [k for k in steps if keys[k] == keys[first]]  # the workspace's efficiencies
+
+    def build(k: int) -> Any:
+        return builder.build(record["tasks"][k], record["bias"][k], A[k], record["previous"][k],
+                             record["d"][k])
+
+    def refill(k: int) -> Any:
+        return workspace.refill(record["tasks"][k], record["bias"][k], record["previous"][k])
+
+    return _Pass(steps, build), _Pass(steps, refill)
+
+
 def _timed(function, count: int) -> np.ndarray:
     """Wall and CPU (this thread) time of each call [us], shape (count, 2)."""
     times = np.empty((count, 2))
@@ -155,8 +198,9 @@ def headline(steps: int = 1500, rounds: int = 3, solver: str = "daqp") -> list[H
     states, ds, ts = record["state"], record["d"], record["t"]
     problems = record["problem"]
     samples: dict[str, list[np.ndarray]] = {key: [] for key in (
-        "step", "guidance", "allocation", "qp", "hqp", "bare_qp", "bare_qp_once", "bare_hqp",
-        "bare_hqp_once")}
+        "step", "guidance", "allocation", "build", "refill", "qp", "hqp", "bare_qp",
+        "bare_qp_once", "bare_hqp", "bare_hqp_once")}
+    build, refill = _problem_passes(record)
     from varact.guidance import PathFollower
 
     for _ in range(rounds):
@@ -175,6 +219,8 @@ def headline(steps: int = 1500, rounds: int = 3, solver: str = "daqp") -> list[H
         samples["step"].append(_timed(step, steps))
         samples["guidance"].append(1e6 * np.array([(g, g) for g, _ in parts]))
         samples["allocation"].append(1e6 * np.array([(a, a) for _, a in parts]))
+        samples["build"].append(_timed(build, len(build.steps)))
+        samples["refill"].append(_timed(refill, len(refill.steps)))
         qp = allocation.get("qp", solver=solver)
         samples["qp"].append(_timed(lambda k, a=qp: a.allocate(problems[k]), steps))
         hqp = allocation.get("hqp", solver=solver)
@@ -194,6 +240,9 @@ def headline(steps: int = 1500, rounds: int = 3, solver: str = "daqp") -> list[H
                     float("nan")),
         HeadlineRow("  of which problem refill + qp.allocate", *stats["allocation"][:2],
                     float("nan")),
+        HeadlineRow("problem from the tasks: ProblemBuilder.build (new objects)", *stats["build"]),
+        HeadlineRow("problem from the tasks: ProblemWorkspace.refill (in place)",
+                    *stats["refill"]),
         HeadlineRow(f"qp.allocate, built problem ({solver})", *stats["qp"],
                     *stats["bare_qp"][:2], "<= 3x"),
         HeadlineRow(f"hqp.allocate, two levels ({solver})", *stats["hqp"],
