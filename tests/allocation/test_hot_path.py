@@ -12,6 +12,8 @@ is still rejected (never clipped into place).
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -164,3 +166,18 @@ def test_a_subclass_that_changes_the_convex_solve_is_not_bypassed():
     np.testing.assert_allclose(Halved().allocate(problem).forces,
                                np.clip(0.5 * plain, problem.lo, problem.hi), rtol=1e-12,
                                atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["qp", "hqp"])
+def test_a_pickled_allocator_keeps_the_hot_path_and_its_answers(name):
+    rng = np.random.default_rng(16)
+    allocator = al.get(name)
+    structure = (4, 2, 1, False, (1.0, 1.0))
+    for _ in range(5):
+        allocator.allocate(random_problem(rng, structure=structure))
+    restored = pickle.loads(pickle.dumps(allocator))  # no solver objects: a cold start
+    assert restored._plans == {} and restored._hot
+    general = al.get(name)  # cold too, and then warm-started along the same problems
+    for _ in range(20):
+        problem = random_problem(rng, structure=structure)
+        assert_same(restored.allocate(problem), Allocator.allocate(general, problem))

@@ -90,6 +90,7 @@ class ConstrainedAllocator(Allocator):
     """
 
     solver_name = "none"
+    _presolved: tuple[Any, Array | None, str, int] | None = None
 
     def __init__(self, *, effort: float = 1e-3, dead_zones: str = "exact", max_nodes: int = 256):
         super().__init__()

@@ -57,6 +57,8 @@ class HierarchicalQP(BackendAllocator):
     """
 
     name = "hqp"
+    #: whether allocate may take the hot path (set in __init__; False for old pickles)
+    _hot = False
 
     def __init__(
         self,

@@ -88,6 +88,8 @@ class PrioritisedQP(BackendAllocator):
     """
 
     name = "qp"
+    #: whether allocate may take the hot path (set in __init__; False for old pickles)
+    _hot = False
 
     def __init__(
         self,
