@@ -19,8 +19,8 @@ import pytest
 
 from varact import allocation as al
 from varact.allocation import hot_path
-from varact.allocation.allocators.qp import PrioritisedQP
 from varact.allocation.base import Allocator
+from varact.allocation.qp import PrioritisedQP
 from varact.allocation.result import AllocationResult, Status
 
 RTOL = 1e-12

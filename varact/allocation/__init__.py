@@ -26,22 +26,22 @@ entry-point group ``varact.allocators`` (see ``docs/allocators.md``).
 
 from __future__ import annotations
 
-from varact.allocation.allocators.hqp import HierarchicalQP
-from varact.allocation.allocators.pinv_clip import PinvClip
-from varact.allocation.allocators.pinv_zeta import PinvZeta
-from varact.allocation.allocators.qp import PrioritisedQP
-from varact.allocation.allocators.redistributed import Redistributed
-from varact.allocation.allocators.wls import WeightedLeastSquares
 from varact.allocation.backends import available_backends
 from varact.allocation.base import Allocator, FunctionAllocator
 from varact.allocation.builder import ProblemBuilder, problem_from_tasks, problem_from_vehicle
 from varact.allocation.effort import efficiency_effort
 from varact.allocation.formulation import QPData
+from varact.allocation.hqp import HierarchicalQP
 from varact.allocation.limits import ForceLimits
+from varact.allocation.pinv_clip import PinvClip
+from varact.allocation.pinv_zeta import PinvZeta
 from varact.allocation.problem import AllocationProblem
+from varact.allocation.qp import PrioritisedQP
+from varact.allocation.redistributed import Redistributed
 from varact.allocation.registry import ENTRY_POINT_GROUP, available, get, register, unregister
 from varact.allocation.result import AllocationResult, Status
 from varact.allocation.task import Task
+from varact.allocation.wls import WeightedLeastSquares
 
 __all__ = [
     "ENTRY_POINT_GROUP",
