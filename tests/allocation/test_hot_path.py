@@ -116,12 +116,14 @@ def test_hqp_hot_path_equals_the_general_path_on_random_problems(solver):
 
 
 @pytest.mark.parametrize("name", ["qp", "hqp"])
-def test_warm_started_sequences_agree(name):
+@pytest.mark.parametrize("warm", [True, False])
+def test_warm_started_sequences_agree(name, warm):
     """Fixed structures, changing data: the persistent solver sees the same QPs either way."""
     rng = np.random.default_rng(13)
+    options = {"solver_options": {"warm_start": warm}}
     for n, top, rest in ((3, 2, 1), (4, 2, 1), (6, 3, 2), (3, 1, 0)):
         structure = (n, top, rest, False, (1.0,) * top)
-        hot, general = al.get(name), al.get(name)
+        hot, general = al.get(name, **options), al.get(name, **options)
         for _ in range(150):
             problem = random_problem(rng, structure=structure)
             assert_same(hot.allocate(problem), Allocator.allocate(general, problem))
