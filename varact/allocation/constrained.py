@@ -375,8 +375,10 @@ class BackendAllocator(ConstrainedAllocator):
         self._solver_options = dict(solver_options or {})
         self.backend = make_backend(solver, **self._solver_options)
         self.solver_name = self.backend.name
-        #: buffers of the hot path per problem structure (:mod:`varact.allocation.hot_path`)
+        #: buffers of the hot path per problem structure (:mod:`varact.allocation.hot_path`),
+        #: and the last structure used with its plan
         self._plans: dict[tuple[Any, ...], Any] = {}
+        self._last_plan: tuple[Any, Any] = (None, None)
 
     def _allocate_hot(self, problem: AllocationProblem, kernel) -> AllocationResult:
         """``kernel(self, problem)`` (:mod:`varact.allocation.hot_path`), else the general path.
@@ -419,6 +421,7 @@ class BackendAllocator(ConstrainedAllocator):
         state["prepared"] = None
         state["_factors"] = None
         state["_plans"] = {}
+        state["_last_plan"] = (None, None)
         state["_presolved"] = None
         return state
 

@@ -45,7 +45,7 @@ Array = NDArray[np.float64]
 _PYTHON_CHECK = 32
 
 _add, _divide, _dot, _multiply = np.add, np.divide, np.dot, np.multiply
-_maximum, _minimum = np.maximum, np.minimum
+_maximum, _minimum, _subtract = np.maximum, np.minimum, np.subtract
 
 
 def _uniform(plan: Any, weights: Array) -> bool:
@@ -67,7 +67,7 @@ class WeightedPlan:
         The allocator's level ratio and relative effort.
     """
 
-    __slots__ = ("Gw", "H", "c_order", "curvature", "diag", "effort_diag", "g", "no_rows", "rho",
+    __slots__ = ("Gw", "H", "curvature", "diag", "effort_diag", "g", "no_rows", "rho",
                  "rho_top", "scale", "top", "uniform", "weights", "whole_top")
 
     def __init__(self, problem: AllocationProblem, gamma: float, effort: float) -> None:
@@ -80,9 +80,9 @@ class WeightedPlan:
         self.whole_top = top.start == 0 and top.stop == m
         self.scale = float(factors.max()) + effort
         # the products go to BLAS, whose summation order follows the memory layout: the
-        # buffers take the layout the general path's temporaries would have
+        # buffers take the layout the general path's temporaries would have (the layout of
+        # Gs is part of the structure)
         Gs = problem.Gs
-        self.c_order = Gs.flags.c_contiguous
         self.Gw = np.empty_like(Gs)
         self.H = np.empty((nx, nx))
         self.diag = self.H.reshape(-1)[:: nx + 1]
@@ -105,7 +105,7 @@ class BandedPlan:
         The allocator's relative effort and band half-width.
     """
 
-    __slots__ = ("C", "H", "bl", "bl_c", "bl_x", "bu", "bu_c", "bu_x", "c_order", "curvature",
+    __slots__ = ("C", "H", "bl", "bl_c", "bl_x", "bu", "bu_c", "bu_x", "curvature",
                  "diag", "h", "norms", "norms_col", "scale", "top", "uniform", "w_top", "weights",
                  "whole_top")
 
@@ -127,25 +127,9 @@ class BandedPlan:
         self.H = np.zeros((nx, nx))
         self.diag = self.H.reshape(-1)[:: nx + 1]
         self.h = np.zeros(nx)
-        self.c_order = problem.Gs.flags.c_contiguous
         self.curvature = np.empty(nx)
         self.weights: Array | None = None  # the effort weights last seen, and whether all 1
         self.uniform = False
-
-
-def _effort_curvature(problem: AllocationProblem, plan: Any, weights: Array) -> float:
-    """:func:`~varact.allocation.formulation.effort_curvature` into the plan's buffers.
-
-    The squared rows come from the problem (:attr:`AllocationProblem.squares`, the same
-    values as the general path's ``rows * rows``).
-    """
-    squares = problem.squares
-    _dot(weights, squares if plan.whole_top else squares[plan.top], plan.curvature)
-    curvature = plan.curvature.tolist()
-    largest = max(curvature)
-    if not largest > 0:
-        return problem.h_ref
-    return max(min(curvature), EFFORT_FLOOR * largest)
 
 
 def _solve(backend: Any, H: Array, h: Array, C: Array, bu: Array, bl: Array, nx: int):
@@ -157,39 +141,59 @@ def _solve(backend: Any, H: Array, h: Array, C: Array, bu: Array, bl: Array, nx:
     return solution.x, solution.status, solution.iterations
 
 
-def _admissible(x: Array, bl: Array, bu: Array, C: Array) -> bool:
-    """True when ``x`` is finite and within the bounds and bands as the general check says.
+def _effort_scale(problem: AllocationProblem, plan: Any, weights: Array) -> float:
+    """:func:`~varact.allocation.formulation.effort_curvature` into the plan's buffers.
 
-    First an absolute test (violation <= FEASIBILITY_TOL, stricter than the general relative
-    one); the general :func:`~varact.allocation.solution_check.violation` only if it fails.
+    The squared rows come from the problem (:attr:`AllocationProblem.squares`, the same
+    values as the general path's ``rows * rows``).
     """
+    squares = problem._squares
+    curvature = plan.curvature
+    _dot(weights, squares if plan.whole_top else squares[plan.top], curvature)
+    values = curvature.tolist()
+    largest = max(values)
+    if not largest > 0:
+        return problem.h_ref
+    return max(min(values), EFFORT_FLOOR * largest)
+
+
+def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status: str,
+            bl: Array, bu: Array, C: Array, started: float, solving: float) -> Any:
+    """The guarded result for the backend's answer ``x``, else that answer (not taken).
+
+    ``x`` is taken when it is finite and within the bounds ``bl <= x <= bu`` and the bands
+    ``bl <= C x <= bu`` (stacked after them) as the general check says: first an absolute test
+    (violation <= FEASIBILITY_TOL, stricter than the general relative one), the general
+    :func:`~varact.allocation.solution_check.violation` only if that fails. The forces are
+    then what the general path returns: unscaled, and clipped to the effective bounds by the
+    guard of :meth:`~varact.allocation.Allocator.allocate` (round-off only).
+    """
+    if x is None or status != "optimal":
+        return allocator.backend, x, status, -1
     nx = x.shape[0]
+    checked = False
     if nx + C.shape[0] <= _PYTHON_CHECK:
+        # NaN fails every comparison; an infinite value passes only an infinite bound, and
+        # then makes the forces non-finite (refused below)
         values = x.tolist()
-        total = sum(values)
-        if total - total == 0.0:  # finite
-            if C.shape[0]:
-                values += np.dot(C, x).tolist()
-            tol = FEASIBILITY_TOL
-            for value, low, high in zip(values, bl.tolist(), bu.tolist(), strict=True):
-                if not low - tol <= value <= high + tol:
-                    break
-            else:
-                return True
-    return violation(x, bl[:nx], bu[:nx], C, bl[nx:], bu[nx:]) <= FEASIBILITY_TOL
-
-
-def _result(allocator: Any, problem: AllocationProblem, x: Array, started: float,
-            solving: float) -> AllocationResult | None:
-    """The guarded result for scaled forces ``x`` (what the general path returns for it)."""
-    if problem.free.size == problem.n:
+        if C.shape[0]:
+            values += _dot(C, x).tolist()
+        tol = FEASIBILITY_TOL
+        for value, low, high in zip(values, bl.tolist(), bu.tolist(), strict=True):
+            if not low - tol <= value <= high + tol:
+                break
+        else:
+            checked = True
+    if not checked and violation(x, bl[:nx], bu[:nx], C, bl[nx:], bu[nx:]) > FEASIBILITY_TOL:
+        return allocator.backend, x, status, -1
+    if nx == problem.n:
         forces = x * problem.scale_x
     else:
         forces = problem.fixed_forces.copy()
         forces[problem.free] = x * problem.scale_x
     total = sum(forces.tolist())
-    if total - total != 0.0:  # overflow: the general guard falls back
-        return None
+    if total - total != 0.0:  # not finite (or overflow): the general path refuses it
+        return allocator.backend, x, status, -1
     _maximum(forces, problem.lo, out=forces)
     _minimum(forces, problem.hi, out=forces)
     notes = problem.notes
@@ -212,17 +216,22 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     """
     started = perf_counter()
     Gs = problem.Gs
-    plan = allocator._plans.get(problem.structure)
-    if plan is None or plan.c_order != Gs.flags.c_contiguous:
-        plan = allocator._plans[problem.structure] = WeightedPlan(
+    structure = problem.structure
+    last = allocator._last_plan
+    if last[0] is structure:  # the same problem refilled, or one of its structure
+        plan = last[1]
+    else:
+        plan = allocator._plans.get(structure)
+        if plan is None:
+            plan = allocator._plans[structure] = WeightedPlan(
             problem, allocator.gamma, allocator.effort)
-    effort = allocator.effort
-    mu = effort * _effort_curvature(problem, plan, plan.rho_top)
+        allocator._last_plan = (structure, plan)
+    mu = allocator.effort * _effort_scale(problem, plan, plan.rho_top)
     Gw, H, g, diag = plan.Gw, plan.H, plan.g, plan.diag
     _multiply(Gs, plan.rho, Gw)
     _dot(Gs.T, Gw, H)
     e_x = problem.e_x
-    if _uniform(plan, e_x):  # mu * 1.0 is mu
+    if e_x is plan.weights and plan.uniform or _uniform(plan, e_x):  # mu * 1.0 is mu
         _add(diag, mu, diag)
     else:
         _multiply(e_x, mu, plan.effort_diag)
@@ -237,12 +246,13 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     lo, hi = problem.lo_x, problem.hi_x
     solving = perf_counter()
     backend = allocator.backend
-    x, status, iterations = _solve(backend, H, g, plan.no_rows, hi, lo, H.shape[0])
-    if x is not None and status == "optimal" and _admissible(x, lo, hi, plan.no_rows):
-        result = _result(allocator, problem, x, started, solving)
-        if result is not None:
-            return result
-    return backend, x, status, iterations
+    stacked = getattr(backend, "solve_stacked", None)
+    if stacked is not None:
+        x, status, iterations = stacked(H, g, plan.no_rows, hi, lo)
+    else:
+        x, status, iterations = _solve(backend, H, g, plan.no_rows, hi, lo, H.shape[0])
+    answer = _finish(allocator, problem, x, status, lo, hi, plan.no_rows, started, solving)
+    return answer if type(answer) is AllocationResult else (backend, x, status, iterations)
 
 
 def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
@@ -254,33 +264,38 @@ def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
     caller has checked what :func:`allocate_weighted` needs.
     """
     started = perf_counter()
-    m, nx = problem.Gs.shape
+    Gs = problem.Gs
+    m, nx = Gs.shape
     if m > nx:  # more equality rows than forces: the general path goes level by level
         return None
-    Gs = problem.Gs
-    plan = allocator._plans.get(problem.structure)
-    if plan is None or plan.c_order != Gs.flags.c_contiguous:
-        plan = allocator._plans[problem.structure] = BandedPlan(problem, allocator.effort)
+    structure = problem.structure
+    last = allocator._last_plan
+    if last[0] is structure:  # the same problem refilled, or one of its structure
+        plan = last[1]
+    else:
+        plan = allocator._plans.get(structure)
+        if plan is None:
+            plan = allocator._plans[structure] = BandedPlan(problem, allocator.effort)
+        allocator._last_plan = (structure, plan)
     norms = plan.norms
-    np.sqrt(problem.row_norms_squared, out=norms)
+    np.sqrt(problem._row_norms_squared, out=norms)
     values = norms.tolist()
     largest = max(values)
     if not largest > 0 or min(values) <= 1e-12 * largest:
         return None  # a row that cannot be held: the general path decides
-    C = plan.C
+    C, bu, bl, bu_c = plan.C, plan.bu, plan.bl, plan.bu_c
     _divide(Gs, plan.norms_col, C)
     band = allocator.band
-    _divide(problem.ts, norms, plan.bu_c)
-    np.subtract(plan.bu_c, band, plan.bl_c)
-    _add(plan.bu_c, band, plan.bu_c)
+    _divide(problem.ts, norms, bu_c)
+    _subtract(bu_c, band, plan.bl_c)
+    _add(bu_c, band, bu_c)
     np.copyto(plan.bu_x, problem.hi_x)
     np.copyto(plan.bl_x, problem.lo_x)
-    effort = allocator.effort
-    mu = effort * _effort_curvature(problem, plan, plan.w_top)
+    mu = allocator.effort * _effort_scale(problem, plan, plan.w_top)
     top = problem.h_ref * plan.scale
     inv = 1.0 / top if top > 0 else 1.0
     e_x = problem.e_x
-    if _uniform(plan, e_x):
+    if e_x is plan.weights and plan.uniform or _uniform(plan, e_x):
         plan.diag.fill(mu * inv)  # (0 + mu * 1.0) * inv
     else:
         _multiply(e_x, mu, plan.diag)
@@ -291,9 +306,10 @@ def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
         h *= -inv
     solving = perf_counter()
     backend = allocator.backend
-    x, status, iterations = _solve(backend, plan.H, h, C, plan.bu, plan.bl, nx)
-    if x is not None and status == "optimal" and _admissible(x, plan.bl, plan.bu, C):
-        result = _result(allocator, problem, x, started, solving)
-        if result is not None:
-            return result
-    return backend, x, status, iterations
+    stacked = getattr(backend, "solve_stacked", None)
+    if stacked is not None:
+        x, status, iterations = stacked(plan.H, h, C, bu, bl)
+    else:
+        x, status, iterations = _solve(backend, plan.H, h, C, bu, bl, nx)
+    answer = _finish(allocator, problem, x, status, bl, bu, C, started, solving)
+    return answer if type(answer) is AllocationResult else (backend, x, status, iterations)

@@ -103,8 +103,9 @@ class AllocationProblem:
         Remarks found while validating (e.g. a rate limit that conflicts with the bounds).
     structure : tuple
         What the shape of the QPs depends on: ``n``, the number of free forces, the levels,
-        where each level's rows end, and the row weights (bytes). Problems with equal
-        structures share the allocators' preallocated buffers (:mod:`varact.allocation.hot_path`).
+        where each level's rows end, the row weights (bytes) and the memory layout of
+        :attr:`Gs`. Problems with equal structures share the allocators' preallocated buffers
+        (:mod:`varact.allocation.hot_path`).
     """
 
     __slots__ = (
@@ -502,7 +503,7 @@ class AllocationProblem:
         self.has_preferred = bool(self.xp.any())
         self.structure = (self.n, free.size, self.levels,
                           tuple(rows.stop for rows in self.level_rows),
-                          self.row_weights.tobytes())
+                          self.row_weights.tobytes(), self.Gs.flags.c_contiguous)
 
     def _prepare_rows(self) -> None:
         """Normalise the task scale; row norms and task Hessian mean diagonal ``h_ref``."""
