@@ -21,6 +21,8 @@ wins over the rate limit: the window collapses onto the nearest bound, and :attr
 
 from __future__ import annotations
 
+import math
+import operator
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -99,6 +101,11 @@ class AllocationProblem:
         Lost forces (see ``efficiency``).
     notes : tuple of str
         Remarks found while validating (e.g. a rate limit that conflicts with the bounds).
+    structure : tuple
+        What the shape of the QPs depends on: ``n``, the number of free forces, the levels,
+        where each level's rows end, the row weights (bytes) and the memory layout of
+        :attr:`Gs`. Problems with equal structures share the allocators' preallocated buffers
+        (:mod:`varact.allocation.hot_path`).
     """
 
     __slots__ = (
@@ -109,6 +116,7 @@ class AllocationProblem:
         "fixed_forces",
         "_normalised",
         "_row_norms_squared",
+        "_squares",
         "free",
         "has_dead_zones",
         "has_linear_effort",
@@ -117,6 +125,7 @@ class AllocationProblem:
         "hi_x",
         "lo_x",
         "scale_x",
+        "structure",
         "xp",
         "actuation",
         "dead_zones",
@@ -132,6 +141,7 @@ class AllocationProblem:
         "lost",
         "lower",
         "_limits",
+        "_buffers",
         "n",
         "notes",
         "preferred",
@@ -224,6 +234,7 @@ class AllocationProblem:
         preferred: Array | None = None,
         efficiency: Array | None = None,
         actuation: Array | None = None,
+        stacked: tuple[Array, Array] | None = None,
     ) -> AllocationProblem:
         """Assemble a problem from parts that are already checked (no validation).
 
@@ -231,11 +242,13 @@ class AllocationProblem:
         :class:`~varact.allocation.ProblemBuilder`: ``tasks`` is a non-empty tuple of tasks with
         ``limits.n`` columns, ``previous`` is given when ``limits.step`` is, the effort arrays
         have shape (n,) with positive quadratic and non-negative linear weights, and
-        ``efficiency`` is in [0, 1]. Anything else gives undefined results.
+        ``efficiency`` is in [0, 1]. Anything else gives undefined results. ``stacked`` is
+        ``(G, target)`` when the caller has stacked the task rows already (most important
+        first, stable within a level; the tasks' arrays may be views of them).
         """
         problem = cls.__new__(cls)
         problem._assemble(tasks, limits, previous, effort_weight, effort_linear, preferred,
-                          efficiency, actuation)
+                          efficiency, actuation, stacked)
         return problem
 
     def _assemble(
@@ -248,6 +261,7 @@ class AllocationProblem:
         preferred: Array | None,
         efficiency: Array | None,
         actuation: Array | None,
+        stacked: tuple[Array, Array] | None = None,
     ) -> None:
         n = limits.n
         self.n = n
@@ -265,6 +279,7 @@ class AllocationProblem:
         self.efficiency = efficiency
         self.actuation = actuation
         self._limits = limits
+        self._buffers: _RefreshBuffers | None = None
         notes = self._apply_rate_window(previous)
 
         # tasks stacked by priority (stable)
@@ -272,8 +287,11 @@ class AllocationProblem:
             ordered = list(task_list)
         else:
             ordered = sorted(task_list, key=lambda task: task.priority)
-        self.G = np.vstack([t.G for t in ordered])
-        self.target = np.concatenate([t.target for t in ordered])
+        if stacked is None:
+            self.G = np.vstack([t.G for t in ordered])
+            self.target = np.concatenate([t.target for t in ordered])
+        else:
+            self.G, self.target = stacked
         self.row_weights = np.concatenate([t.weights for t in ordered])
         levels: list[int] = []
         level_rows: list[slice] = []
@@ -312,17 +330,21 @@ class AllocationProblem:
             self.hi = hi = np.minimum(np.maximum(window_hi, limits.lower), limits.upper)
             # a window entirely outside the bounds pins the force at a bound (lo == hi): only
             # then can there be a conflict to report
-            if (lo == hi).any() and ((window_hi < limits.lower)
-                                     | (window_lo > limits.upper)).any():
-                conflict = (window_hi < limits.lower) | (window_lo > limits.upper)
-                notes.append(
-                    "rate limit conflicts with the bounds for force(s) "
-                    f"{np.flatnonzero(conflict).tolist()}: the bounds win"
-                )
+            if (lo == hi).any():
+                notes = self._conflict_notes(window_lo, window_hi)
         else:
             self.lo = limits.lower
             self.hi = limits.upper
         return notes
+
+    def _conflict_notes(self, window_lo: Array, window_hi: Array) -> list[str]:
+        """The note on forces whose rate-limit window lies outside the bounds (or none)."""
+        limits = self._limits
+        conflict = (window_hi < limits.lower) | (window_lo > limits.upper)
+        if not conflict.any():
+            return []
+        return ["rate limit conflicts with the bounds for force(s) "
+                f"{np.flatnonzero(conflict).tolist()}: the bounds win"]
 
     def _refresh(self, previous: Array | None) -> None:
         """Recompute what depends on the task rows and the previous command, in place.
@@ -331,35 +353,102 @@ class AllocationProblem:
         into the rows of :attr:`G` and :attr:`target` (and the same values into the tasks'
         own arrays), keeping the tasks, their priorities and weights, the efficiencies and the
         limits; ``previous`` obeys the rules of :meth:`from_checked`. The result is the problem
-        :meth:`from_checked` would assemble from the same parts. A problem refreshed this way
-        must not be shared with a caller that keeps it between steps.
+        :meth:`from_checked` would assemble from the same parts, to the last bit. The derived
+        arrays (bounds, scaled rows, row norms) are rewritten in buffers kept by the problem,
+        so a problem refreshed this way must not be shared with a caller that keeps it (or
+        its arrays) between steps.
         """
         self.previous = previous
-        rate_limited = self._limits.step is not None
-        if rate_limited:
-            self.notes = tuple(self._apply_rate_window(previous))
-        if self.efficiency is None:  # the lost set follows the rows: start again
-            self.lost = ~self.G.any(axis=0)
+        if self.efficiency is None or self.free.size == 0:
+            # the lost set follows the rows (or nothing is free): start again
+            if self._limits.step is not None:
+                self.notes = tuple(self._apply_rate_window(previous))
+            if self.efficiency is None:
+                self.lost = ~self.G.any(axis=0)
             self._prepare_scaled()
             return
+        buffers = self._buffers
+        if buffers is None:
+            buffers = self._buffers = _RefreshBuffers(self)
         # efficiencies fixed, so is the lost set: only the rows and the rate window change
+        limits = self._limits
         s = self.scale_x
         free = self.free
-        if free.size == self.n:
-            self.Gs = self.G * s
-            if rate_limited:
-                self.lo_x = self.lo / s
-                self.hi_x = self.hi / s
-        else:
-            self.Gs = self.G[:, free] * s
-            if rate_limited:
-                fixed = np.zeros(self.n)
-                for i in np.flatnonzero(self.lost):
-                    fixed[i] = _nearest_to_zero(self.lo[i], self.hi[i], self.dead_zones[i])
+        all_free = buffers.all_free
+        if limits.step is not None:
+            window, bounds = buffers.window, buffers.bounds
+            _add(previous, buffers.steps, window)  # previous -+ step
+            _maximum(window, limits.lower, out=bounds)
+            _minimum(bounds, limits.upper, out=bounds)
+            self.lo, self.hi = buffers.lo, buffers.hi
+            lo_list, hi_list = bounds.tolist()
+            if any(map(operator.eq, lo_list, hi_list)):  # pinned: maybe a conflict
+                self.notes = tuple(self._conflict_notes(window[0], window[1]))
+            else:
+                self.notes = ()
+            if all_free:
+                _divide(bounds, s, buffers.bounds_x)
+            else:
+                fixed = buffers.fixed
+                for i in buffers.lost_indices:
+                    fixed[i] = _nearest_to_zero(lo_list[i], hi_list[i], self.dead_zones[i])
                 self.fixed_forces = fixed
-                self.lo_x = self.lo[free] / s
-                self.hi_x = self.hi[free] / s
-        self._prepare_rows()
+                np.take(bounds, free, axis=1, out=buffers.bounds_x)
+                _divide(buffers.bounds_x, s, buffers.bounds_x)
+            self.lo_x, self.hi_x = buffers.lo_x, buffers.hi_x
+        Gs = buffers.Gs
+        if all_free:
+            _multiply(self.G, s, Gs)
+        else:
+            np.take(self.G, free, axis=1, out=Gs)
+            _multiply(Gs, s, Gs)
+        self.Gs = Gs
+        self._prepare_rows_in_place(buffers)
+
+    def _prepare_rows_in_place(self, buffers: _RefreshBuffers) -> None:
+        """:meth:`_prepare_rows` into ``buffers`` (the same arithmetic, fewer array calls).
+
+        Large, non-finite, all-zero or out-of-range rows take :meth:`_prepare_rows` itself
+        (which refuses the last two with the task named).
+        """
+        Gs = self.Gs
+        if Gs.size > _PYTHON_MAX:
+            self._prepare_rows()
+            return
+        values = Gs.ravel("K").tolist()
+        total = sum(values)
+        if not math.isfinite(total):
+            self._prepare_rows()
+            return
+        top = max(map(abs, values))
+        if top == 0.0:
+            self._prepare_rows()
+            return
+        exponent = math.frexp(top)[1]
+        target = self.target
+        # max |ts| <= TARGET_RANGE with ts = target / 2**exponent (exact)
+        limit = math.ldexp(TARGET_RANGE, exponent) if exponent < 700 else math.inf
+        if not max(map(abs, target.tolist())) <= limit:
+            self._prepare_rows()
+            return
+        self.task_exponent = exponent
+        ts = buffers.ts
+        if -1000 < exponent < 1000:  # 2**-exponent is a normal number: the product is exact
+            factor = 2.0 ** -exponent
+            _multiply(Gs, factor, Gs)
+            _multiply(target, factor, ts)
+        else:
+            np.ldexp(Gs, -exponent, out=Gs)
+            np.ldexp(target, -exponent, out=ts)
+        self.ts = ts
+        norms = buffers.norms
+        _multiply(Gs, Gs, buffers.squares)
+        _add.reduce(buffers.squares, 1, None, norms)
+        h_ref = float(self.row_weights @ norms) / self.free.size
+        self.h_ref = h_ref if h_ref > 0 else 1.0
+        self._normalised = None
+        self._row_norms_squared = norms
+        self._squares = buffers.squares
 
     def _prepare_scaled(self) -> None:
         """Precompute the scaled, reduced form the QP allocators work in.
@@ -412,17 +501,22 @@ class AllocationProblem:
         self.has_linear_effort = bool(self.c_x.any())
         #: True when some preferred force is non-zero.
         self.has_preferred = bool(self.xp.any())
+        self.structure = (self.n, free.size, self.levels,
+                          tuple(rows.stop for rows in self.level_rows),
+                          self.row_weights.tobytes(), self.Gs.flags.c_contiguous)
 
     def _prepare_rows(self) -> None:
         """Normalise the task scale; row norms and task Hessian mean diagonal ``h_ref``."""
         self._normalise_task_scale()
         Gs = self.Gs
-        norms_squared = (Gs * Gs).sum(axis=1)
+        squares = Gs * Gs
+        norms_squared = squares.sum(axis=1)
         size = self.free.size
         h_ref = float(self.row_weights @ norms_squared) / size if size else 0.0
         self.h_ref = h_ref if h_ref > 0 else 1.0
         self._normalised = None
         self._row_norms_squared = norms_squared
+        self._squares = squares
 
     def _normalise_task_scale(self) -> None:
         """Divide :attr:`Gs` and the targets by a power of two near ``max |Gs|`` (exact).
@@ -490,6 +584,11 @@ class AllocationProblem:
     def row_norms_squared(self) -> Array:
         """Squared norms of the rows of :attr:`Gs`."""
         return self._row_norms_squared
+
+    @property
+    def squares(self) -> Array:
+        """``Gs * Gs`` (elementwise), computed with the row norms."""
+        return self._squares
 
     @property
     def held(self) -> NDArray[np.bool_]:
@@ -560,6 +659,16 @@ class AllocationProblem:
             force_scale=self.force_scale,
         )
 
+    def __getstate__(self) -> dict[str, object]:
+        """Pickle every attribute but the refresh buffers (views of each other)."""
+        state = {name: getattr(self, name) for name in self.__slots__ if hasattr(self, name)}
+        state["_buffers"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        for name, value in state.items():
+            setattr(self, name, value)
+
     def __repr__(self) -> str:
         names = ", ".join(f"{t.name}(p{t.priority})" for t in self.tasks)
         return f"AllocationProblem(n={self.n}, tasks=[{names}])"
@@ -567,6 +676,41 @@ class AllocationProblem:
 
 #: Largest target accepted, relative to max |G_ij s_j| (see _normalise_task_scale).
 TARGET_RANGE = 1e100
+
+_add, _divide, _maximum, _minimum, _multiply = (np.add, np.divide, np.maximum, np.minimum,
+                                                 np.multiply)
+
+#: Above this many task-row entries an in-place refresh normalises them with numpy.
+_PYTHON_MAX = 64
+
+
+class _RefreshBuffers:
+    """The arrays :meth:`AllocationProblem._refresh` rewrites in place, made at its first call.
+
+    Each buffer has the memory layout of the array the general path would allocate (the
+    allocators' BLAS products sum in an order that follows the layout).
+    """
+
+    __slots__ = ("Gs", "all_free", "bounds", "bounds_x", "fixed", "hi", "hi_x", "lo", "lo_x",
+                 "lost_indices", "norms", "squares", "steps", "ts", "window")
+
+    def __init__(self, problem: AllocationProblem) -> None:
+        n, nx = problem.n, problem.free.size
+        step = problem._limits.step
+        if step is not None:
+            self.steps = np.vstack((-step, step))
+            self.window = np.empty((2, n))
+            self.bounds = np.empty((2, n))
+            self.lo, self.hi = self.bounds
+            self.bounds_x = np.empty((2, nx))
+            self.lo_x, self.hi_x = self.bounds_x
+        self.all_free = nx == n
+        self.fixed = problem.fixed_forces.copy()
+        self.lost_indices = np.flatnonzero(problem.lost).tolist()
+        self.Gs = np.empty_like(problem.Gs)
+        self.squares = np.empty_like(problem.Gs)
+        self.ts = np.empty_like(problem.target)
+        self.norms = np.empty(problem.G.shape[0])
 
 #: shared index and zero arrays per size (read-only)
 _ALL: dict[int, NDArray[np.intp]] = {}

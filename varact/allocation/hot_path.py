@@ -1,0 +1,315 @@
+"""The fixed-structure hot path of ``qp`` (weighted) and ``hqp``: one QP, preallocated buffers.
+
+In a control loop nearly every allocation is the same kind of problem: no dead zone, no L1
+effort, an exact backend, and (for ``hqp``) every priority level attainable, so that one QP
+decides. For that case this module does what the general machinery
+(:class:`~varact.allocation.constrained.ConstrainedAllocator`,
+:func:`~varact.allocation.formulation.build_qp`, the solution check, the guard of
+:meth:`~varact.allocation.Allocator.allocate`) would do, with the same floating-point
+operations in the same order (so the forces are the same to the last bit), but
+
+- into buffers kept per problem :attr:`~varact.allocation.AllocationProblem.structure` (the
+  row factors, the effort's top-level rows and the QP arrays are computed or allocated once);
+- with the persistent DAQP model updated directly
+  (:meth:`~varact.allocation.backends.DaqpBackend.solve_stacked`);
+- checking the returned point with an absolute bound test, stricter than the general relative
+  one (:data:`~varact.allocation.solution_check.FEASIBILITY_TOL` times ``1 + |bound|``); only a
+  point that fails it gets the general check. A point outside its bounds is never clipped into
+  place: it goes to the general path, which rejects it and asks the second opinion.
+
+Anything else goes to the general path with what the backend answered: the general path builds
+the same QP, takes that answer as the backend's (it does not solve it again, so the solver's
+warm start stays what the general path alone would leave) and handles it as always
+(infeasibility, solver failure, rejection and the second opinion, level by level for ``hqp``,
+fallback).
+"""
+
+from __future__ import annotations
+
+from time import perf_counter
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from varact.allocation.formulation import EFFORT_FLOOR, priority_row_factors
+from varact.allocation.problem import AllocationProblem
+from varact.allocation.result import AllocationResult, Status
+from varact.allocation.solution_check import FEASIBILITY_TOL, violation
+
+__all__ = ["BandedPlan", "WeightedPlan", "allocate_banded", "allocate_weighted"]
+
+Array = NDArray[np.float64]
+
+#: Above this many checked values the point is checked with numpy rather than in Python.
+_PYTHON_CHECK = 32
+
+_add, _divide, _dot, _multiply = np.add, np.divide, np.dot, np.multiply
+_maximum, _minimum, _subtract = np.maximum, np.minimum, np.subtract
+
+
+def _uniform(plan: Any, weights: Array) -> bool:
+    """True when every effort weight is 1 (remembered for the last weight array seen)."""
+    if weights is not plan.weights:
+        plan.weights = weights
+        plan.uniform = all(w == 1.0 for w in weights.tolist())
+    return plan.uniform
+
+
+class WeightedPlan:
+    """Buffers and constants of ``qp``'s weighted QP for one problem structure.
+
+    Parameters
+    ----------
+    problem
+        A problem of the structure.
+    gamma, effort
+        The allocator's level ratio and relative effort.
+    """
+
+    __slots__ = ("Gw", "H", "curvature", "diag", "effort_diag", "g", "no_rows", "rho",
+                 "rho_top", "scale", "top", "uniform", "weights", "whole_top")
+
+    def __init__(self, problem: AllocationProblem, gamma: float, effort: float) -> None:
+        m, nx = problem.Gs.shape
+        factors = priority_row_factors(problem, gamma)
+        top = problem.level_rows[0]
+        self.rho = np.ascontiguousarray(factors[:, None])
+        self.rho_top = factors[top].copy()
+        self.top = top
+        self.whole_top = top.start == 0 and top.stop == m
+        self.scale = float(factors.max()) + effort
+        # the products go to BLAS, whose summation order follows the memory layout: the
+        # buffers take the layout the general path's temporaries would have (the layout of
+        # Gs is part of the structure)
+        Gs = problem.Gs
+        self.Gw = np.empty_like(Gs)
+        self.H = np.empty((nx, nx))
+        self.diag = self.H.reshape(-1)[:: nx + 1]
+        self.g = np.empty(nx)
+        self.curvature = np.empty(nx)
+        self.effort_diag = np.empty(nx)
+        self.no_rows = np.zeros((0, nx))
+        self.weights: Array | None = None  # the effort weights last seen, and whether all 1
+        self.uniform = False
+
+
+class BandedPlan:
+    """Buffers and constants of ``hqp``'s optimistic QP (every level a band) for one structure.
+
+    Parameters
+    ----------
+    problem
+        A problem of the structure.
+    effort, band
+        The allocator's relative effort and band half-width.
+    """
+
+    __slots__ = ("C", "H", "bl", "bl_c", "bl_x", "bu", "bu_c", "bu_x", "curvature",
+                 "diag", "h", "norms", "norms_col", "scale", "top", "uniform", "w_top", "weights",
+                 "whole_top")
+
+    def __init__(self, problem: AllocationProblem, effort: float) -> None:
+        m, nx = problem.Gs.shape
+        top = problem.level_rows[0]
+        # the final stage has no row factor: the effort scale uses the priority-1 row weights
+        self.w_top = problem.row_weights[top] * 1.0
+        self.top = top
+        self.whole_top = top.start == 0 and top.stop == m
+        self.scale = 0.0 + effort
+        self.norms = np.empty(m)
+        self.norms_col = self.norms[:, None]
+        self.C = np.empty((m, nx))
+        self.bu = np.empty(nx + m)
+        self.bl = np.empty(nx + m)
+        self.bu_x, self.bu_c = self.bu[:nx], self.bu[nx:]
+        self.bl_x, self.bl_c = self.bl[:nx], self.bl[nx:]
+        self.H = np.zeros((nx, nx))
+        self.diag = self.H.reshape(-1)[:: nx + 1]
+        self.h = np.zeros(nx)
+        self.curvature = np.empty(nx)
+        self.weights: Array | None = None  # the effort weights last seen, and whether all 1
+        self.uniform = False
+
+
+def _solve(backend: Any, H: Array, h: Array, C: Array, bu: Array, bl: Array, nx: int):
+    """``(x, status, iterations)`` from an exact backend (DAQP's persistent model directly)."""
+    stacked = getattr(backend, "solve_stacked", None)
+    if stacked is not None:
+        return stacked(H, h, C, bu, bl)
+    solution = backend.solve(H, h, bl[:nx], bu[:nx], C, bl[nx:], bu[nx:])
+    return solution.x, solution.status, solution.iterations
+
+
+def _effort_scale(problem: AllocationProblem, plan: Any, weights: Array) -> float:
+    """:func:`~varact.allocation.formulation.effort_curvature` into the plan's buffers.
+
+    The squared rows come from the problem (:attr:`AllocationProblem.squares`, the same
+    values as the general path's ``rows * rows``).
+    """
+    squares = problem._squares
+    curvature = plan.curvature
+    _dot(weights, squares if plan.whole_top else squares[plan.top], curvature)
+    values = curvature.tolist()
+    largest = max(values)
+    if not largest > 0:
+        return problem.h_ref
+    return max(min(values), EFFORT_FLOOR * largest)
+
+
+def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status: str,
+            bl: Array, bu: Array, C: Array, started: float, solving: float) -> Any:
+    """The guarded result for the backend's answer ``x``, else that answer (not taken).
+
+    ``x`` is taken when it is finite and within the bounds ``bl <= x <= bu`` and the bands
+    ``bl <= C x <= bu`` (stacked after them) as the general check says: first an absolute test
+    (violation <= FEASIBILITY_TOL, stricter than the general relative one), the general
+    :func:`~varact.allocation.solution_check.violation` only if that fails. The forces are
+    then what the general path returns: unscaled, and clipped to the effective bounds by the
+    guard of :meth:`~varact.allocation.Allocator.allocate` (round-off only).
+    """
+    if x is None or status != "optimal":
+        return allocator.backend, x, status, -1
+    nx = x.shape[0]
+    checked = False
+    if nx + C.shape[0] <= _PYTHON_CHECK:
+        # NaN fails every comparison; an infinite value passes only an infinite bound, and
+        # then makes the forces non-finite (refused below)
+        values = x.tolist()
+        if C.shape[0]:
+            values += _dot(C, x).tolist()
+        tol = FEASIBILITY_TOL
+        for value, low, high in zip(values, bl.tolist(), bu.tolist(), strict=True):
+            if not low - tol <= value <= high + tol:
+                break
+        else:
+            checked = True
+    if not checked and violation(x, bl[:nx], bu[:nx], C, bl[nx:], bu[nx:]) > FEASIBILITY_TOL:
+        return allocator.backend, x, status, -1
+    if nx == problem.n:
+        forces = x * problem.scale_x
+    else:
+        forces = problem.fixed_forces.copy()
+        forces[problem.free] = x * problem.scale_x
+    total = sum(forces.tolist())
+    if total - total != 0.0:  # not finite (or overflow): the general path refuses it
+        return allocator.backend, x, status, -1
+    _maximum(forces, problem.lo, out=forces)
+    _minimum(forces, problem.hi, out=forces)
+    notes = problem.notes
+    if notes:
+        notes = tuple(dict.fromkeys(notes))
+    allocator.stats["calls"] += 1
+    return AllocationResult(forces, problem, Status.OPTIMAL, allocator.name,
+                            allocator.solver_name, solving - started, perf_counter() - solving,
+                            (), None, notes, {"solves": 1})
+
+
+def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
+    """``qp`` weighted on ``problem`` by the hot path.
+
+    Returns the result, or ``(backend, x, status, iterations)``, what the backend answered,
+    when the hot path does not take that answer (for the general path to judge, see
+    :meth:`~varact.allocation.constrained.BackendAllocator._allocate_hot`). The caller has
+    checked that the problem has no dead zone and no L1 effort, that some force is free, and
+    that the allocator's backend is exact.
+    """
+    started = perf_counter()
+    Gs = problem.Gs
+    structure = problem.structure
+    last = allocator._last_plan
+    if last[0] is structure:  # the same problem refilled, or one of its structure
+        plan = last[1]
+    else:
+        plan = allocator._plans.get(structure)
+        if plan is None:
+            plan = allocator._plans[structure] = WeightedPlan(
+            problem, allocator.gamma, allocator.effort)
+        allocator._last_plan = (structure, plan)
+    mu = allocator.effort * _effort_scale(problem, plan, plan.rho_top)
+    Gw, H, g, diag = plan.Gw, plan.H, plan.g, plan.diag
+    _multiply(Gs, plan.rho, Gw)
+    _dot(Gs.T, Gw, H)
+    e_x = problem.e_x
+    if e_x is plan.weights and plan.uniform or _uniform(plan, e_x):  # mu * 1.0 is mu
+        _add(diag, mu, diag)
+    else:
+        _multiply(e_x, mu, plan.effort_diag)
+        _add(diag, plan.effort_diag, diag)
+    _dot(Gw.T, problem.ts, g)
+    if problem.has_preferred:
+        g += mu * (e_x * problem.xp)
+    top = problem.h_ref * plan.scale
+    inv = 1.0 / top if top > 0 else 1.0
+    _multiply(H, inv, H)
+    _multiply(g, -inv, g)
+    lo, hi = problem.lo_x, problem.hi_x
+    solving = perf_counter()
+    backend = allocator.backend
+    stacked = getattr(backend, "solve_stacked", None)
+    if stacked is not None:
+        x, status, iterations = stacked(H, g, plan.no_rows, hi, lo)
+    else:
+        x, status, iterations = _solve(backend, H, g, plan.no_rows, hi, lo, H.shape[0])
+    answer = _finish(allocator, problem, x, status, lo, hi, plan.no_rows, started, solving)
+    return answer if type(answer) is AllocationResult else (backend, x, status, iterations)
+
+
+def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
+    """``hqp``'s optimistic QP (every level a band around its target) by the hot path.
+
+    Returns the result, or what the backend answered (as :func:`allocate_weighted`; the
+    general path then goes level by level if that QP was infeasible), or None when the general
+    path would not try that QP first (more rows than forces, a row that cannot be held). The
+    caller has checked what :func:`allocate_weighted` needs.
+    """
+    started = perf_counter()
+    Gs = problem.Gs
+    m, nx = Gs.shape
+    if m > nx:  # more equality rows than forces: the general path goes level by level
+        return None
+    structure = problem.structure
+    last = allocator._last_plan
+    if last[0] is structure:  # the same problem refilled, or one of its structure
+        plan = last[1]
+    else:
+        plan = allocator._plans.get(structure)
+        if plan is None:
+            plan = allocator._plans[structure] = BandedPlan(problem, allocator.effort)
+        allocator._last_plan = (structure, plan)
+    norms = plan.norms
+    np.sqrt(problem._row_norms_squared, out=norms)
+    values = norms.tolist()
+    largest = max(values)
+    if not largest > 0 or min(values) <= 1e-12 * largest:
+        return None  # a row that cannot be held: the general path decides
+    C, bu, bl, bu_c = plan.C, plan.bu, plan.bl, plan.bu_c
+    _divide(Gs, plan.norms_col, C)
+    band = allocator.band
+    _divide(problem.ts, norms, bu_c)
+    _subtract(bu_c, band, plan.bl_c)
+    _add(bu_c, band, bu_c)
+    np.copyto(plan.bu_x, problem.hi_x)
+    np.copyto(plan.bl_x, problem.lo_x)
+    mu = allocator.effort * _effort_scale(problem, plan, plan.w_top)
+    top = problem.h_ref * plan.scale
+    inv = 1.0 / top if top > 0 else 1.0
+    e_x = problem.e_x
+    if e_x is plan.weights and plan.uniform or _uniform(plan, e_x):
+        plan.diag.fill(mu * inv)  # (0 + mu * 1.0) * inv
+    else:
+        _multiply(e_x, mu, plan.diag)
+        _multiply(plan.diag, inv, plan.diag)
+    h = plan.h
+    if problem.has_preferred:
+        h = mu * (e_x * problem.xp)
+        h *= -inv
+    solving = perf_counter()
+    backend = allocator.backend
+    stacked = getattr(backend, "solve_stacked", None)
+    if stacked is not None:
+        x, status, iterations = stacked(plan.H, h, C, bu, bl)
+    else:
+        x, status, iterations = _solve(backend, plan.H, h, C, bu, bl, nx)
+    answer = _finish(allocator, problem, x, status, bl, bu, C, started, solving)
+    return answer if type(answer) is AllocationResult else (backend, x, status, iterations)
