@@ -55,20 +55,30 @@ def _states(rng, count):
 
 
 @pytest.mark.parametrize("name", sorted(PRESETS))
-def test_without_current_the_derivative_is_the_still_water_arithmetic_bit_for_bit(name):
+def test_without_current_the_derivative_is_the_still_water_arithmetic(name):
     vehicle = PRESETS[name]()
     assert vehicle.current is None and vehicle.disturbance is None
+    M_inv = vehicle.dynamics.M_inv
+    # the plant sums its small products left to right, NumPy's matrix product may not: the
+    # same value bit for bit where M^-1 is diagonal, else to the round-off of the sums
+    diagonal = np.array_equal(M_inv, np.diag(np.diag(M_inv)))
     rng = np.random.default_rng(7)
     for state in _states(rng, 20):
         forces = rng.uniform(-1.0, 1.0, vehicle.n_thrusters) * vehicle.upper
         t = float(rng.uniform(0, 100))
         # the still-water plant, written out: R(theta) nu and M^-1 (A' diag(d) f - n(nu))
         tau = vehicle.geometry @ (vehicle.efficiency(t, state) * forces)
-        nu_dot = vehicle.dynamics.M_inv @ (tau - vehicle.dynamics.bias(state))
+        bias = vehicle.dynamics.bias(state)
+        nu_dot = M_inv @ (tau - bias)
         c, s = math.cos(state[2]), math.sin(state[2])
         expected = np.array([c * state[3] - s * state[4], s * state[3] + c * state[4],
                              state[5], *nu_dot])
-        assert np.array_equal(vehicle.derivative(t, state, forces), expected)
+        got = vehicle.derivative(t, state, forces)
+        if diagonal:
+            assert np.array_equal(got, expected)
+        scale = np.abs(M_inv) @ (np.abs(tau) + np.abs(bias))
+        assert np.array_equal(got[:3], expected[:3])
+        assert np.all(np.abs(got[3:] - expected[3:]) <= 1e-13 * scale)
 
 
 @pytest.mark.parametrize("name", sorted(MODELS))

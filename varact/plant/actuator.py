@@ -69,6 +69,10 @@ class ActuatorModel:
             [np.inf if t.rate_limit is None else t.rate_limit for t in self.thrusters]
         )
         self._has_rate_limits = bool(np.isfinite(self.rate_limits).any())
+        # the same constants as floats, for thrust() (the closed loop's hot path)
+        self._limits = tuple(zip(self.lower.tolist(), self.upper.tolist(), strict=True))
+        self._zones = self.dead_zones.tolist() if (self.dead_zones > 0).any() else None
+        self._max_steps: tuple[float, list[float]] = (0.0, [])
 
     def apply(
         self,
@@ -139,3 +143,29 @@ class ActuatorModel:
             in_dead_zone=in_dead_zone,
             rate_limited=rate_limited,
         )
+
+    def thrust(self, command: NDArray[np.float64], previous: NDArray[np.float64],
+               dt: float) -> NDArray[np.float64]:
+        """The thrust :meth:`apply_checked` produces (n,) [N], without the other fields.
+
+        The same arithmetic thruster by thruster on floats (the closed loop calls this every
+        control step): saturation, dead zone, rate limit against ``previous`` over ``dt``.
+        Arguments as for :meth:`apply_checked`, already checked; ``previous`` is required.
+        """
+        produced = [min(max(f, low), high)
+                    for f, (low, high) in zip(command.tolist(), self._limits, strict=True)]
+        zones = self._zones
+        if zones is not None:
+            produced = [0.0 if abs(f) < z and f != 0.0 else f
+                        for f, z in zip(produced, zones, strict=True)]
+        if self._has_rate_limits:
+            span, steps = self._max_steps
+            if span != dt:
+                steps = (self.rate_limits * dt).tolist()
+                self._max_steps = (dt, steps)
+            for i, (f, p, m) in enumerate(zip(produced, previous.tolist(), steps,
+                                              strict=True)):
+                step = f - p
+                if abs(step) > m:
+                    produced[i] = p + min(max(step, -m), m)
+        return np.array(produced)

@@ -79,6 +79,16 @@ class EfficiencySchedule(ABC):
         """Whether the value depends on the vehicle state (not only on time)."""
         return False
 
+    def steady_interval(self, t: float) -> tuple[float, float] | None:
+        """An interval ``[start, end)`` [s] holding ``t`` on which the value does not change.
+
+        On it the value is the same at every time and for every state, so a caller may
+        evaluate the schedule once and reuse the value (the closed loop does, at every
+        Runge-Kutta stage). ``None`` (the default) when there is no such interval around
+        ``t``: inside a ramp, or for a schedule that reads the state or a user function.
+        """
+        return None
+
 
 @dataclass(frozen=True)
 class ConstantEfficiency(EfficiencySchedule):
@@ -92,6 +102,10 @@ class ConstantEfficiency(EfficiencySchedule):
     def __call__(self, t: float, state: NDArray[np.float64] | None = None) -> float:
         """Return the constant value."""
         return self.value
+
+    def steady_interval(self, t: float) -> tuple[float, float] | None:
+        """All times."""
+        return (-math.inf, math.inf)
 
 
 @dataclass(frozen=True)
@@ -113,6 +127,10 @@ class StepEfficiency(EfficiencySchedule):
     def __call__(self, t: float, state: NDArray[np.float64] | None = None) -> float:
         """Return ``before`` or ``value``."""
         return self.value if t >= self.time else self.before
+
+    def steady_interval(self, t: float) -> tuple[float, float] | None:
+        """Before the step, or from the step on."""
+        return (self.time, math.inf) if t >= self.time else (-math.inf, self.time)
 
     def events(self) -> list[EfficiencyEvent]:
         """The one step."""
@@ -147,6 +165,14 @@ class RampEfficiency(EfficiencySchedule):
             return self.v1
         fraction = (t - self.t0) / (self.t1 - self.t0)
         return self.v0 + fraction * (self.v1 - self.v0)
+
+    def steady_interval(self, t: float) -> tuple[float, float] | None:
+        """Before the ramp, or from its end on; ``None`` while it ramps (and at ``t0``)."""
+        if t < self.t0:
+            return (-math.inf, self.t0)
+        if t >= self.t1:
+            return (self.t1, math.inf)
+        return None
 
     def events(self) -> list[EfficiencyEvent]:
         """Start and end of the ramp."""
@@ -266,6 +292,16 @@ class SequenceEfficiency(EfficiencySchedule):
     def __call__(self, t: float, state: NDArray[np.float64] | None = None) -> float:
         """Return the value of the schedule in effect at ``t``."""
         return self.active(t)(t, state)
+
+    def steady_interval(self, t: float) -> tuple[float, float] | None:
+        """That of the schedule in effect, within the time it is in effect."""
+        index = max(0, bisect.bisect_right(self.starts, t) - 1)
+        inner = self.schedules[index].steady_interval(t)
+        if inner is None:
+            return None
+        start = self.starts[index] if index > 0 else -math.inf
+        end = self.starts[index + 1] if index + 1 < len(self.starts) else math.inf
+        return (max(start, inner[0]), min(end, inner[1]))
 
     def events(self) -> list[EfficiencyEvent]:
         """Each schedule's events while it is in effect."""
@@ -398,9 +434,11 @@ class VehicleEfficiency:
             per_thruster = [_as_schedule(f"schedules[{i}]", s) for i, s in enumerate(schedules)]
         self.schedules: tuple[EfficiencySchedule, ...] = tuple(per_thruster)
         self.depends_on_state = any(s.depends_on_state for s in self.schedules)
-        self._constant = all(isinstance(s, ConstantEfficiency) for s in self.schedules)
-        self._constant_value = np.array([s(0.0, None) for s in self.schedules]) \
-            if self._constant else None
+        # schedules whose class has no steady intervals are evaluated at every call
+        self._can_be_steady = all(type(s).steady_interval is not
+                                  EfficiencySchedule.steady_interval for s in self.schedules)
+        # (start, end, value): d on [start, end), replaced as one tuple (threads read it)
+        self._steady: tuple[float, float, NDArray[np.float64] | None] = (0.0, 0.0, None)
 
     @classmethod
     def nominal(cls, n: int) -> VehicleEfficiency:
@@ -408,10 +446,36 @@ class VehicleEfficiency:
         return cls(n)
 
     def __call__(self, t: float, state: ArrayLike | None = None) -> NDArray[np.float64]:
-        """Return d(t, state), shape (n,)."""
-        if self._constant_value is not None:
-            return self._constant_value.copy()
-        return np.array([schedule(t, state) for schedule in self.schedules])
+        """Return d(t, state), shape (n,) (a new array)."""
+        return self.shared_value(t, state).copy()
+
+    def steady_value(self, t: float) -> NDArray[np.float64] | None:
+        """Return what :meth:`shared_value` returns at ``t`` if no schedule need be evaluated.
+
+        That is when ``t`` lies in the steady interval of the last evaluation; else ``None``.
+        """
+        start, end, value = self._steady
+        return value if start <= t < end else None
+
+    def shared_value(self, t: float, state: ArrayLike | None = None) -> NDArray[np.float64]:
+        """Return d(t, state) (n,) as a read-only array that later calls may return again.
+
+        Equal to :meth:`__call__`. While every schedule is steady
+        (:meth:`EfficiencySchedule.steady_interval`), the value is evaluated once per
+        interval and the same array comes back for every time in it: the closed loop calls
+        this at each Runge-Kutta stage.
+        """
+        start, end, value = self._steady
+        if start <= t < end:
+            return value  # type: ignore[return-value]
+        value = np.array([schedule(t, state) for schedule in self.schedules])
+        value.setflags(write=False)
+        if self._can_be_steady:
+            intervals = [schedule.steady_interval(t) for schedule in self.schedules]
+            if None not in intervals:
+                self._steady = (max(i[0] for i in intervals),  # type: ignore[index]
+                                min(i[1] for i in intervals), value)  # type: ignore[index]
+        return value
 
     def events(self, names: Sequence[str] | None = None) -> list[EfficiencyEvent]:
         """All events of all thrusters, sorted by time, with thruster indices filled in.

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -13,6 +12,7 @@ from varact.errors import ValidationError
 from varact.plant.actuation import actuation_matrix, check_efficiency
 from varact.plant.actuator import ActuatorModel
 from varact.plant.current import ConstantCurrent, CurrentField, body_current
+from varact.plant.derivative import PlanarDerivative
 from varact.plant.disturbance import Disturbance, StateNoise
 from varact.plant.dynamics.base import Dynamics
 from varact.plant.efficiency import VehicleEfficiency
@@ -103,6 +103,21 @@ class Vehicle:
             raise ValidationError("state_noise", "a varact.plant.disturbance.StateNoise",
                                   state_noise)
         self.state_noise = state_noise
+        self._planar: PlanarDerivative | None = None
+
+    @property
+    def planar_derivative(self) -> PlanarDerivative:
+        """The state derivative on floats (:class:`~varact.plant.derivative.PlanarDerivative`).
+
+        Built on first use, and again if the dynamics, current or disturbance was replaced.
+        """
+        planar = getattr(self, "_planar", None)
+        if planar is None or planar.dynamics is not self.dynamics \
+                or planar.current is not self.current \
+                or planar.disturbance is not self.disturbance \
+                or planar.geometry is not self.geometry:
+            planar = self._planar = PlanarDerivative(self)
+        return planar
 
     @property
     def thruster_names(self) -> list[str]:
@@ -175,18 +190,10 @@ class Vehicle:
         The efficiency is evaluated at ``(t, state)`` unless given. A disturbance adds to
         ``tau``; a current changes the fluid terms (see the class docstring).
         """
-        x, y, theta, u, v, r = state
-        d = self.efficiency(t, state) if efficiency is None else efficiency
-        tau = self.geometry @ (d * forces)
-        if self.disturbance is not None:
-            tau = tau + self.disturbance.force(t, state)
-        if self.current is None:
-            nu_dot = self.dynamics.accelerations(state, tau)
-        else:
-            nu_c, nu_c_dot = body_current(self.current, t, state)
-            nu_dot = self.dynamics.accelerations_in_current(state, tau, nu_c, nu_c_dot)
-        c, s = math.cos(theta), math.sin(theta)
-        return np.array([c * u - s * v, s * u + c * v, r, nu_dot[0], nu_dot[1], nu_dot[2]])
+        d = self.efficiency.shared_value(t, state) if efficiency is None else efficiency
+        planar = self.planar_derivative
+        values = state.tolist() if isinstance(state, np.ndarray) else [float(v) for v in state]
+        return np.array(planar(t, values, planar.tau(d, forces)))
 
     def step(
         self,

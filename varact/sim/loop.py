@@ -13,6 +13,7 @@ controller, which a user's own loop can call the same way.
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
@@ -28,7 +29,8 @@ from varact.control import Controller, ControlOutput, TaskValues
 from varact.errors import ValidationError
 from varact.guidance import wrap_angle
 from varact.plant import Vehicle, VehicleEfficiency, check_efficiency
-from varact.plant.integrators import INTEGRATORS, integrate
+from varact.plant.integrators import INTEGRATORS
+from varact.plant.stepper import PlantStepper
 from varact.sim import columns as col
 from varact.sim.budget import check_run_budget
 from varact.sim.metrics import ActuatorLimits, MetricOptions, compute_metrics
@@ -202,12 +204,10 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
     ]
     recorder = _Recorder(steps, vehicle)
     previous_thrust = np.zeros(vehicle.n_thrusters)
-    efficiency = vehicle.efficiency
-    derivative = vehicle.derivative
-    apply = vehicle.actuator.apply_checked
+    efficiency = vehicle.efficiency.shared_value
+    actuate = vehicle.actuator.thrust
+    plant = PlantStepper(vehicle, method, substeps)
     bound = options.divergence_bound
-    # one fixed step per control period: call the step directly (what integrate would do)
-    one_step = INTEGRATORS.get(method) if substeps == 1 else None
     end_reported = False
     in_fallback = False
     stop_reason = ""
@@ -225,9 +225,8 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
         if out.fallback and not in_fallback:
             events.append(SimEvent(t, "fallback", out.message, {"status": out.status}))
         in_fallback = out.fallback
-        command = out.forces
-        actuated = apply(command, previous_thrust, dt, d_true)
-        recorder.record(k, state, out, actuated.thrust, d_true, d_est)
+        thrust = actuate(out.forces, previous_thrust, dt)
+        recorder.record(k, state, out, thrust, d_true, d_est)
         if out.errors is None:  # guidance could not produce finite tasks: the run diverged
             events.append(SimEvent(t, "diverged", f"guidance failed: {out.message}",
                                    {"status": out.status}))
@@ -238,14 +237,7 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
                                    "the run stops", {}))
             stop_reason = "path-end"
             break
-        # plant over the control period, command held
-        thrust = actuated.thrust
-        if one_step is not None:
-            state = one_step(lambda time, x, held=thrust: derivative(time, x, held), t, state,
-                             dt)
-        else:
-            state = integrate(lambda time, x, held=thrust: derivative(time, x, held), t,
-                              state, dt, method=method, substeps=substeps)
+        state = plant.step(t, state, thrust, dt)  # over the control period, thrust held
         previous_thrust = thrust
         if out.reached_end and controller.follower.target.end == "hold" and not end_reported:
             events.append(SimEvent(t + dt, "path-end", "the target reached the end of the "
@@ -254,7 +246,7 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
         if bar is not None:
             bar.update(1)
         y1 = out.errors.y1
-        finite = bool(np.isfinite(state).all())
+        finite = math.isfinite(state.sum()) or bool(np.isfinite(state).all())
         if not finite or abs(y1) > bound:
             events.append(SimEvent(t + dt, "diverged", "non-finite state" if not finite else
                                    f"|y1| = {abs(y1):.3g} m > {bound:g} m", {}))

@@ -14,7 +14,9 @@ from varact._validation import (
 from varact.errors import ValidationError
 from varact.plant.dynamics.base import Dynamics, velocity_of
 
-__all__ = ["Fossen3DOF", "coriolis_bias", "coriolis_bias_jacobian"]
+__all__ = ["Fossen3DOF", "coriolis_bias", "coriolis_bias_jacobian", "coriolis_terms"]
+
+Rows = tuple[tuple[float, float, float], ...]
 
 
 def coriolis_bias(M: NDArray[np.float64], nu: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -27,6 +29,28 @@ def coriolis_bias(M: NDArray[np.float64], nu: NDArray[np.float64]) -> NDArray[np
     u, v, r = nu
     p_x, p_y = M[0] @ nu, M[1] @ nu
     return np.array([-r * p_y, r * p_x, u * p_y - v * p_x])
+
+
+def coriolis_terms(M: Rows, u: float, v: float, r: float) -> tuple[float, float, float]:
+    """:func:`coriolis_bias` on floats, for ``M`` given as three rows of floats."""
+    (m00, m01, m02), (m10, m11, m12) = M[0], M[1]
+    p_x = m00 * u + m01 * v + m02 * r
+    p_y = m10 * u + m11 * v + m12 * r
+    return (-r * p_y, r * p_x, u * p_y - v * p_x)
+
+
+def _rows(matrix: NDArray[np.float64]) -> Rows:
+    return tuple((float(a), float(b), float(c)) for a, b, c in matrix)
+
+
+def _damping_terms(linear: Rows, quadratic: Rows, u: float, v: float, r: float
+                   ) -> tuple[float, float, float]:
+    """``D_L nu + D_Q (|nu| * nu)`` on floats."""
+    qu, qv, qr = abs(u) * u, abs(v) * v, abs(r) * r
+    (l0, l1, l2), (q0, q1, q2) = linear, quadratic
+    return ((l0[0] * u + l0[1] * v + l0[2] * r) + (q0[0] * qu + q0[1] * qv + q0[2] * qr),
+            (l1[0] * u + l1[1] * v + l1[2] * r) + (q1[0] * qu + q1[1] * qv + q1[2] * qr),
+            (l2[0] * u + l2[1] * v + l2[2] * r) + (q2[0] * qu + q2[1] * qv + q2[2] * qr))
 
 
 def coriolis_bias_jacobian(M: NDArray[np.float64], nu: NDArray[np.float64]) -> NDArray:
@@ -119,6 +143,12 @@ class Fossen3DOF(Dynamics):
         self._coriolis_M = 0.5 * (total + total.T)
         self._coriolis_added_mass = 0.5 * (self.added_mass + self.added_mass.T)
         self.added_mass_matrix = self.added_mass
+        # the same matrices as rows of floats, for the *_terms methods (the plant's hot path)
+        self._linear_rows = _rows(self.linear_damping)
+        self._quadratic_rows = _rows(self.quadratic_damping)
+        self._coriolis_rows = _rows(self._coriolis_M)
+        self._rigid_rows = _rows(self.rigid_body_mass)
+        self._coriolis_added_rows = _rows(self._coriolis_added_mass)
 
     @property
     def has_preferential_direction(self) -> bool:
@@ -132,6 +162,29 @@ class Fossen3DOF(Dynamics):
         if self.coriolis:
             n = n + coriolis_bias(self._coriolis_M, nu)
         return n
+
+    def bias_terms(self, u: float, v: float, r: float) -> tuple[float, float, float]:
+        """:meth:`bias` at ``nu = (u, v, r)`` on floats."""
+        n = _damping_terms(self._linear_rows, self._quadratic_rows, u, v, r)
+        if not self.coriolis:
+            return n
+        c = coriolis_terms(self._coriolis_rows, u, v, r)
+        return (n[0] + c[0], n[1] + c[1], n[2] + c[2])
+
+    def rigid_body_bias_terms(self, u: float, v: float, r: float
+                              ) -> tuple[float, float, float]:
+        """:meth:`rigid_body_bias` on floats."""
+        if not self.coriolis:
+            return (0.0, 0.0, 0.0)
+        return coriolis_terms(self._rigid_rows, u, v, r)
+
+    def fluid_bias_terms(self, u: float, v: float, r: float) -> tuple[float, float, float]:
+        """:meth:`fluid_bias` at ``nu_r = (u, v, r)`` on floats."""
+        n = _damping_terms(self._linear_rows, self._quadratic_rows, u, v, r)
+        if not self.coriolis:
+            return n
+        c = coriolis_terms(self._coriolis_added_rows, u, v, r)
+        return (n[0] + c[0], n[1] + c[1], n[2] + c[2])
 
     def rigid_body_bias(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return ``C_RB(nu) nu`` (zero when ``coriolis`` is off)."""

@@ -111,6 +111,32 @@ class LapierreAUV(Dynamics):
             n_r += (self.m_v - self.m_u) * u * v
         return np.array([n_u, n_v, n_r])
 
+    def bias_terms(self, u: float, v: float, r: float) -> tuple[float, float, float]:
+        """:meth:`bias` at ``nu = (u, v, r)`` on floats (the same arithmetic)."""
+        n_u = -self.X_uu * u * abs(u) - self.X_vv * v * v
+        n_v = -self.Y_v * u * v - self.Y_vv * v * abs(v) + self.m_ur * u * r
+        n_r = -self.N_v * u * v - self.N_vv * v * abs(v) - self.N_r * u * r
+        if self.cross_terms:
+            n_u -= self.m_v * v * r
+            n_r += (self.m_v - self.m_u) * u * v
+        return (n_u, n_v, n_r)
+
+    def rigid_body_bias_terms(self, u: float, v: float, r: float
+                              ) -> tuple[float, float, float]:
+        """:meth:`rigid_body_bias` on floats."""
+        n_u = -self.mass * v * r if self.cross_terms else 0.0
+        return (n_u, self.mass * u * r, 0.0)
+
+    def fluid_bias_terms(self, u: float, v: float, r: float) -> tuple[float, float, float]:
+        """:meth:`fluid_bias` at ``nu_r = (u, v, r)`` on floats."""
+        n_u = -self.X_uu * u * abs(u) - self.X_vv * v * v
+        n_v = -self.Y_v * u * v - self.Y_vv * v * abs(v) - self.Y_r * u * r
+        n_r = -self.N_v * u * v - self.N_vv * v * abs(v) - self.N_r * u * r
+        if self.cross_terms:
+            n_u += self.Y_vdot * v * r
+            n_r += (self.m_v - self.m_u) * u * v
+        return (n_u, n_v, n_r)
+
     def rigid_body_bias(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return the rigid-body Coriolis part of ``n``: ``(-m v r, m u r, 0)``.
 

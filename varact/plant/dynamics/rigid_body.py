@@ -37,6 +37,17 @@ class RigidBody(Dynamics):
         m = self.mass
         return np.array([-m * r * v, m * r * u, 0.0])
 
+    def bias_terms(self, u: float, v: float, r: float) -> tuple[float, float, float]:
+        """:meth:`bias` at ``nu = (u, v, r)`` on floats (the same arithmetic)."""
+        m = self.mass
+        return (-m * r * v, m * r * u, 0.0)
+
+    rigid_body_bias_terms = bias_terms
+
+    def fluid_bias_terms(self, u: float, v: float, r: float) -> tuple[float, float, float]:
+        """:meth:`fluid_bias` on floats: zero."""
+        return (0.0, 0.0, 0.0)
+
     def rigid_body_bias(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return ``(-m r v, m r u, 0)``: all of ``n`` is rigid-body."""
         return self.bias(nu)
