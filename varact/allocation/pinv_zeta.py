@@ -47,13 +47,29 @@ def numerical_rank(matrix: np.ndarray, rank_tol: float = 1e-9) -> int:
     return int((sv > rank_tol * top).sum())
 
 
-def _pinv_solve(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """``pinv(matrix) @ rhs`` from one thin SVD (same cutoff as :func:`numpy.linalg.pinv`)."""
+Factors = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _pinv_factors(matrix: np.ndarray) -> Factors:
+    """The kept part of one thin SVD (same cutoff as :func:`numpy.linalg.pinv`).
+
+    Returns ``(U_k^T, sigma_k, V_k)`` with ``pinv(matrix) = V_k diag(1 / sigma_k) U_k^T``.
+    """
     u, sv, vt = np.linalg.svd(matrix, full_matrices=False)
     cutoff = max(matrix.shape) * np.finfo(float).eps * sv[0] if sv.size else 0.0
     keep = sv > cutoff
-    coefficients = (u.T[keep] @ rhs) / sv[keep]
-    return vt[keep].T @ coefficients
+    return u.T[keep], sv[keep], vt[keep].T
+
+
+def _apply_pinv(factors: Factors, rhs: np.ndarray) -> np.ndarray:
+    """``pinv(matrix) @ rhs`` from :func:`_pinv_factors` of ``matrix``."""
+    left, sv, right = factors
+    return right @ ((left @ rhs) / sv)
+
+
+def _pinv_solve(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``pinv(matrix) @ rhs`` from one thin SVD (same cutoff as :func:`numpy.linalg.pinv`)."""
+    return _apply_pinv(_pinv_factors(matrix), rhs)
 
 
 def zeta_rows(problem: AllocationProblem, rank: int) -> tuple[int, list[int]]:
@@ -87,18 +103,33 @@ class PinvZeta(Allocator):
         if not 0 < tol < 1:
             raise ValidationError("rank_tol", "a relative tolerance in (0, 1)", rank_tol)
         self.rank_tol = tol
-        self._rank_of: tuple[bytes, int] | None = None
+        self._rank_of: tuple[tuple, int] | None = None
+        self._factors_of: tuple[tuple, Factors] | None = None
 
     def reset(self) -> None:  # noqa: D102
         super().reset()
         self._rank_of = None
+        self._factors_of = None
 
     def _rank(self, matrix: np.ndarray) -> int:
         """Numerical rank of ``matrix``, reused while it does not change (A between faults)."""
-        key = matrix.tobytes() + bytes(str(matrix.shape), "ascii")
-        if self._rank_of is None or self._rank_of[0] != key:
-            self._rank_of = (key, numerical_rank(matrix, self.rank_tol))
-        return self._rank_of[1]
+        key = (matrix.shape, matrix.tobytes())
+        cached = self._rank_of
+        if cached is None or cached[0] != key:
+            cached = self._rank_of = (key, numerical_rank(matrix, self.rank_tol))
+        return cached[1]
+
+    def _factors(self, matrix: np.ndarray) -> Factors:
+        """:func:`_pinv_factors` of ``matrix``, reused while it does not change.
+
+        The stacked task matrix ``S M^-1 A' diag(d)`` is often constant between faults (law C
+        with a fixed heading target), and the SVD is most of the cost of a step.
+        """
+        key = (matrix.shape, matrix.tobytes())
+        cached = self._factors_of
+        if cached is None or cached[0] != key:
+            cached = self._factors_of = (key, _pinv_factors(matrix))
+        return cached[1]
 
     def solve(self, problem: AllocationProblem) -> AllocationResult:  # noqa: D102
         start = perf_counter()
@@ -106,7 +137,7 @@ class PinvZeta(Allocator):
         rank = self._rank(matrix)
         k, kept = zeta_rows(problem, rank)
         if k:
-            forces = _pinv_solve(problem.G[:k], problem.target[:k])
+            forces = _apply_pinv(self._factors(problem.G[:k]), problem.target[:k])
         else:
             forces = np.zeros(problem.n)
         dropped = tuple(t.name for t in problem.tasks if t.priority not in kept)
