@@ -1,0 +1,37 @@
+"""pinv-zeta reuses the SVD of an unchanged task matrix: the forces are those of a fresh solve."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from varact import allocation as al
+
+from .helpers import CRAB3
+
+
+def _problem(d, targets):
+    A = CRAB3 * np.asarray(d, dtype=float)
+    return al.AllocationProblem(
+        [al.Task("p", A[:2], targets[:2], 1), al.Task("o", A[2:], targets[2:], 2)],
+        -np.ones(3), np.ones(3), actuation=A)
+
+
+def test_one_allocator_over_a_sequence_equals_a_fresh_one_per_problem():
+    rng = np.random.default_rng(12)
+    efficiencies = [[1, 1, 1], [1, 1, 1], [0.6, 1, 1], [0.6, 1, 1], [0, 1, 1], [0, 1, 1],
+                    [1, 1, 1], [0.6, 1, 1], [0, 0, 1], [1, 0.3, 1]]
+    reused = al.get("pinv-zeta")
+    for d in efficiencies:
+        for _ in range(3):  # the same task matrix, new targets: the factors are reused
+            problem = _problem(d, rng.normal(size=3))
+            got = reused.allocate(problem)
+            fresh = al.get("pinv-zeta").allocate(problem)
+            assert np.array_equal(got.forces, fresh.forces)
+            assert got.info["rank"] == fresh.info["rank"]
+            k = {3: 3, 2: 2}.get(fresh.info["rank"], 0)
+            want = np.linalg.pinv(problem.G[:k]) @ problem.target[:k] if k else np.zeros(3)
+            np.testing.assert_allclose(got.forces, want, rtol=1e-12, atol=1e-12)
+    reused.reset()
+    problem = _problem([0.6, 1, 1], [0.1, 0.2, 0.3])
+    assert np.array_equal(reused.allocate(problem).forces,
+                          al.get("pinv-zeta").allocate(problem).forces)
