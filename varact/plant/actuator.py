@@ -8,6 +8,7 @@ over dt, and finally the efficiency d_i, which scales the thrust that reaches th
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -69,10 +70,10 @@ class ActuatorModel:
             [np.inf if t.rate_limit is None else t.rate_limit for t in self.thrusters]
         )
         self._has_rate_limits = bool(np.isfinite(self.rate_limits).any())
-        # the same constants as floats, for thrust() (the closed loop's hot path)
-        self._limits = tuple(zip(self.lower.tolist(), self.upper.tolist(), strict=True))
-        self._zones = self.dead_zones.tolist() if (self.dead_zones > 0).any() else None
-        self._max_steps: tuple[float, list[float]] = (0.0, [])
+        # (dt, per thruster (f_min, f_max, dead zone, rate_limit * dt)) as floats, for
+        # thrust() (the closed loop's hot path); replaced as one tuple (threads read it)
+        self._constants: tuple[float, tuple[tuple[float, float, float, float], ...]] = \
+            (0.0, ())
 
     def apply(
         self,
@@ -152,20 +153,21 @@ class ActuatorModel:
         control step): saturation, dead zone, rate limit against ``previous`` over ``dt``.
         Arguments as for :meth:`apply_checked`, already checked; ``previous`` is required.
         """
-        produced = [min(max(f, low), high)
-                    for f, (low, high) in zip(command.tolist(), self._limits, strict=True)]
-        zones = self._zones
-        if zones is not None:
-            produced = [0.0 if abs(f) < z and f != 0.0 else f
-                        for f, z in zip(produced, zones, strict=True)]
-        if self._has_rate_limits:
-            span, steps = self._max_steps
-            if span != dt:
-                steps = (self.rate_limits * dt).tolist()
-                self._max_steps = (dt, steps)
-            for i, (f, p, m) in enumerate(zip(produced, previous.tolist(), steps,
-                                              strict=True)):
-                step = f - p
-                if abs(step) > m:
-                    produced[i] = p + min(max(step, -m), m)
+        span, constants = self._constants
+        if span != dt:
+            reach = (self.rate_limits * dt).tolist() if self._has_rate_limits \
+                else [math.inf] * self.n
+            constants = tuple(zip(self.lower.tolist(), self.upper.tolist(),
+                                  self.dead_zones.tolist(), reach, strict=True))
+            self._constants = (dt, constants)
+        produced = []
+        for f, p, (low, high, zone, reach) in zip(command.tolist(), previous.tolist(),
+                                                   constants, strict=True):
+            f = min(max(f, low), high)
+            if zone and abs(f) < zone and f != 0.0:
+                f = 0.0
+            step = f - p
+            if abs(step) > reach:
+                f = p + min(max(step, -reach), reach)
+            produced.append(f)
         return np.array(produced)

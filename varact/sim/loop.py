@@ -246,7 +246,7 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
         if bar is not None:
             bar.update(1)
         y1 = out.errors.y1
-        finite = math.isfinite(state.sum()) or bool(np.isfinite(state).all())
+        finite = math.isfinite(sum(state.tolist())) or bool(np.isfinite(state).all())
         if not finite or abs(y1) > bound:
             events.append(SimEvent(t + dt, "diverged", "non-finite state" if not finite else
                                    f"|y1| = {abs(y1):.3g} m > {bound:g} m", {}))
@@ -302,8 +302,8 @@ class _Recorder:
         self.delta = np.full(steps, np.nan)
         self.orientation_error = np.full(steps, np.nan)
         self.alloc_time = np.full(steps, np.nan)
-        self.per_thruster = {kind: np.full((steps, self.n), np.nan) for kind in
-                             ("command", "thrust", "efficiency", "estimate")}
+        self.commands, self.thrusts, self.efficiencies, self.estimates = (
+            np.full((steps, self.n), np.nan) for _ in range(4))
         self.fallback = np.zeros(steps, dtype=bool)
         self.modes: list[str] = []
         self.statuses: list[str] = []
@@ -330,11 +330,10 @@ class _Recorder:
         if theta_d is not None:
             self.orientation_error[k] = wrap_angle(theta_d - state[2])
         self.alloc_time[k] = out.timings.allocation
-        per_thruster = self.per_thruster
-        per_thruster["command"][k] = out.forces
-        per_thruster["thrust"][k] = thrust
-        per_thruster["efficiency"][k] = d_true
-        per_thruster["estimate"][k] = d_est
+        self.commands[k] = out.forces
+        self.thrusts[k] = thrust
+        self.efficiencies[k] = d_true
+        self.estimates[k] = d_est
         self.fallback[k] = out.fallback
         self.modes.append(out.law)
         self.statuses.append(out.status)
@@ -381,14 +380,14 @@ class _Recorder:
         data["delta"] = self.delta[:count]
         data["orientation_error"] = self.orientation_error[:count]
         data["law"] = self.modes[:count]
-        commands = self.per_thruster["command"][:count]
+        commands = self.commands[:count]
         saturated = ((commands >= self._upper - self._tolerance)
                      | (commands <= self._lower + self._tolerance))
         for i in range(self.n):
             data[col.command_column(i)] = commands[:, i]
-            data[col.thrust_column(i)] = self.per_thruster["thrust"][:count, i]
-            data[col.efficiency_column(i)] = self.per_thruster["efficiency"][:count, i]
-            data[col.estimate_column(i)] = self.per_thruster["estimate"][:count, i]
+            data[col.thrust_column(i)] = self.thrusts[:count, i]
+            data[col.efficiency_column(i)] = self.efficiencies[:count, i]
+            data[col.estimate_column(i)] = self.estimates[:count, i]
             data[col.saturated_column(i)] = saturated[:, i]
         for name, values in self._task_columns(count).items():
             for row in range(values["target"].shape[1]):
