@@ -142,9 +142,11 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(report))
         return 0
     s = report["step_us"]
+    late = report["lateness_ms_max"]
+    margin = f"worst lateness {late:.2f} ms" if late > 0 else \
+        f"every period's work done at least {-late:.2f} ms before its deadline"
     print(f"{report['steps']} steps at {report['rate_hz']:g} Hz in {report['wall_s']:.2f} s; "
-          f"deadline misses: {report['deadline_misses']} "
-          f"(worst lateness {report['lateness_ms_max']:.2f} ms)")
+          f"deadline misses: {report['deadline_misses']} ({margin})")
     print(f"controller.step: p50 {s['p50']:.0f} us, p90 {s['p90']:.0f} us, "
           f"p99 {s['p99']:.0f} us, max {s['max']:.0f} us")
     print(f"|y1|: start {report['abs_y1_start_m']:.3f} m, before the fault "
