@@ -16,7 +16,7 @@ from varact.plant.derivative import PlanarDerivative
 from varact.plant.disturbance import Disturbance, StateNoise
 from varact.plant.dynamics.base import Dynamics
 from varact.plant.efficiency import VehicleEfficiency
-from varact.plant.integrators import integrate
+from varact.plant.stepper import PlantStepper
 from varact.plant.thruster import Thruster
 
 __all__ = ["STATE_NAMES", "Vehicle"]
@@ -214,8 +214,7 @@ class Vehicle:
         state = self.check_state(state)
         forces = as_finite_array("forces", forces, (self.n_thrusters,))
         dt = check_positive("dt", dt)
-        return integrate(lambda time, x: self.derivative(time, x, forces), t, state, dt,
-                         method=method, substeps=substeps)
+        return PlantStepper(self, method, substeps).step(t, state, forces, dt)
 
     def to_iosystem(self, **options):
         """Return the vehicle as a continuous-time ``control.nlsys`` (python-control).
