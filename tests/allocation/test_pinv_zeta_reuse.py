@@ -35,3 +35,18 @@ def test_one_allocator_over_a_sequence_equals_a_fresh_one_per_problem():
     problem = _problem([0.6, 1, 1], [0.1, 0.2, 0.3])
     assert np.array_equal(reused.allocate(problem).forces,
                           al.get("pinv-zeta").allocate(problem).forces)
+
+
+def test_the_pseudo_inverse_is_numpys_on_random_and_rank_deficient_matrices():
+    from varact.allocation.pinv_zeta import _pinv_solve
+
+    rng = np.random.default_rng(3)
+    for shape in ((1, 3), (2, 3), (3, 3), (2, 2), (3, 6), (3, 8)):
+        for _ in range(50):
+            matrix = rng.normal(size=shape) * rng.uniform(0.01, 100.0, (1, shape[1]))
+            if rng.random() < 0.3 and shape[0] > 1:  # a dependent row: numpy's cutoff drops it
+                matrix[-1] = rng.normal() * matrix[0]
+            rhs = rng.normal(size=shape[0])
+            want = np.linalg.pinv(matrix) @ rhs
+            np.testing.assert_allclose(_pinv_solve(matrix, rhs), want, rtol=1e-10,
+                                       atol=1e-12 * np.abs(want).max())

@@ -26,6 +26,7 @@ from __future__ import annotations
 from time import perf_counter
 
 import numpy as np
+from scipy.linalg.lapack import dgesdd as _dgesdd
 
 from varact._validation import as_finite_float
 from varact.allocation.base import Allocator
@@ -49,14 +50,31 @@ def numerical_rank(matrix: np.ndarray, rank_tol: float = 1e-9) -> int:
 
 Factors = tuple[np.ndarray, np.ndarray, np.ndarray]
 
+_EPS = float(np.finfo(float).eps)
+
+
+def _thin_svd(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``numpy.linalg.svd(matrix, full_matrices=False)`` through LAPACK's ``dgesdd`` directly.
+
+    The same factorisation (NumPy calls ``gesdd`` too), without the few microseconds of
+    NumPy's wrapper that dominate on a 3 x 3 matrix; NumPy's call where LAPACK reports a
+    failure (it raises as before).
+    """
+    u, sv, vt, info = _dgesdd(matrix, full_matrices=0)
+    if info != 0:
+        return np.linalg.svd(matrix, full_matrices=False)
+    return u, sv, vt
+
 
 def _pinv_factors(matrix: np.ndarray) -> Factors:
     """The kept part of one thin SVD (same cutoff as :func:`numpy.linalg.pinv`).
 
     Returns ``(U_k^T, sigma_k, V_k)`` with ``pinv(matrix) = V_k diag(1 / sigma_k) U_k^T``.
     """
-    u, sv, vt = np.linalg.svd(matrix, full_matrices=False)
-    cutoff = max(matrix.shape) * np.finfo(float).eps * sv[0] if sv.size else 0.0
+    u, sv, vt = _thin_svd(matrix)
+    cutoff = max(matrix.shape) * _EPS * sv[0] if sv.size else 0.0
+    if sv.size and sv[-1] > cutoff:  # (descending) all kept: no selection to make
+        return u.T, sv, vt.T
     keep = sv > cutoff
     return u.T[keep], sv[keep], vt[keep].T
 
