@@ -48,17 +48,15 @@ def numerical_rank(matrix: np.ndarray, rank_tol: float = 1e-9) -> int:
     return int((sv > rank_tol * top).sum())
 
 
-Factors = tuple[np.ndarray, np.ndarray, np.ndarray]
-
 _EPS = float(np.finfo(float).eps)
 
 
 def _thin_svd(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``numpy.linalg.svd(matrix, full_matrices=False)`` through LAPACK's ``dgesdd`` directly.
 
-    The same factorisation (NumPy calls ``gesdd`` too), without the few microseconds of
-    NumPy's wrapper that dominate on a 3 x 3 matrix; NumPy's call where LAPACK reports a
-    failure (it raises as before).
+    The routine NumPy calls too, without the microseconds of NumPy's wrapper that dominate
+    on a 3 x 3 matrix (SciPy's LAPACK build may round the last bits differently). Where LAPACK
+    reports a failure, NumPy's call (which raises, as before).
     """
     u, sv, vt, info = _dgesdd(matrix, full_matrices=0)
     if info != 0:
@@ -66,28 +64,14 @@ def _thin_svd(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return u, sv, vt
 
 
-def _pinv_factors(matrix: np.ndarray) -> Factors:
-    """The kept part of one thin SVD (same cutoff as :func:`numpy.linalg.pinv`).
-
-    Returns ``(U_k^T, sigma_k, V_k)`` with ``pinv(matrix) = V_k diag(1 / sigma_k) U_k^T``.
-    """
-    u, sv, vt = _thin_svd(matrix)
-    cutoff = max(matrix.shape) * _EPS * sv[0] if sv.size else 0.0
-    if sv.size and sv[-1] > cutoff:  # (descending) all kept: no selection to make
-        return u.T, sv, vt.T
-    keep = sv > cutoff
-    return u.T[keep], sv[keep], vt[keep].T
-
-
-def _apply_pinv(factors: Factors, rhs: np.ndarray) -> np.ndarray:
-    """``pinv(matrix) @ rhs`` from :func:`_pinv_factors` of ``matrix``."""
-    left, sv, right = factors
-    return right @ ((left @ rhs) / sv)
-
-
 def _pinv_solve(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """``pinv(matrix) @ rhs`` from one thin SVD (same cutoff as :func:`numpy.linalg.pinv`)."""
-    return _apply_pinv(_pinv_factors(matrix), rhs)
+    u, sv, vt = _thin_svd(matrix)
+    cutoff = max(matrix.shape) * _EPS * sv[0] if sv.size else 0.0
+    if sv.size and sv[-1] > cutoff:  # (descending) every one kept: no selection to make
+        return vt.T @ ((u.T @ rhs) / sv)
+    keep = sv > cutoff
+    return vt[keep].T @ ((u.T[keep] @ rhs) / sv[keep])
 
 
 def zeta_rows(problem: AllocationProblem, rank: int) -> tuple[int, list[int]]:
@@ -122,12 +106,10 @@ class PinvZeta(Allocator):
             raise ValidationError("rank_tol", "a relative tolerance in (0, 1)", rank_tol)
         self.rank_tol = tol
         self._rank_of: tuple[tuple, int] | None = None
-        self._factors_of: tuple[tuple, Factors] | None = None
 
     def reset(self) -> None:  # noqa: D102
         super().reset()
         self._rank_of = None
-        self._factors_of = None
 
     def _rank(self, matrix: np.ndarray) -> int:
         """Numerical rank of ``matrix``, reused while it does not change (A between faults)."""
@@ -137,25 +119,13 @@ class PinvZeta(Allocator):
             cached = self._rank_of = (key, numerical_rank(matrix, self.rank_tol))
         return cached[1]
 
-    def _factors(self, matrix: np.ndarray) -> Factors:
-        """:func:`_pinv_factors` of ``matrix``, reused while it does not change.
-
-        The stacked task matrix ``S M^-1 A' diag(d)`` is often constant between faults (law C
-        with a fixed heading target), and the SVD is most of the cost of a step.
-        """
-        key = (matrix.shape, matrix.tobytes())
-        cached = self._factors_of
-        if cached is None or cached[0] != key:
-            cached = self._factors_of = (key, _pinv_factors(matrix))
-        return cached[1]
-
     def solve(self, problem: AllocationProblem) -> AllocationResult:  # noqa: D102
         start = perf_counter()
         matrix = problem.actuation if problem.actuation is not None else problem.G
         rank = self._rank(matrix)
         k, kept = zeta_rows(problem, rank)
         if k:
-            forces = _apply_pinv(self._factors(problem.G[:k]), problem.target[:k])
+            forces = _pinv_solve(problem.G[:k], problem.target[:k])
         else:
             forces = np.zeros(problem.n)
         dropped = tuple(t.name for t in problem.tasks if t.priority not in kept)

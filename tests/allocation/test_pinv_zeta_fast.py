@@ -1,4 +1,4 @@
-"""pinv-zeta reuses the SVD of an unchanged task matrix: the forces are those of a fresh solve."""
+"""pinv-zeta's fast path (rank reused between faults, LAPACK's SVD called directly) is exact."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ def test_one_allocator_over_a_sequence_equals_a_fresh_one_per_problem():
                     [1, 1, 1], [0.6, 1, 1], [0, 0, 1], [1, 0.3, 1]]
     reused = al.get("pinv-zeta")
     for d in efficiencies:
-        for _ in range(3):  # the same task matrix, new targets: the factors are reused
+        for _ in range(3):  # the same actuation, new targets: the rank is reused
             problem = _problem(d, rng.normal(size=3))
             got = reused.allocate(problem)
             fresh = al.get("pinv-zeta").allocate(problem)
