@@ -29,6 +29,13 @@ class Dynamics(ABC):
     generalised force of the thrusters [N, N, N m]. Subclasses define the constant inertia
     matrix ``M`` (rigid body plus added mass) and the bias ``n(nu)`` (Coriolis, centripetal
     and damping terms).
+
+    Optionally, a model also gives float twins of its array methods, ``bias_terms(u, v, r)``
+    and (for currents) ``rigid_body_bias_terms`` / ``fluid_bias_terms``, each returning three
+    floats; the plant's derivative (:class:`~varact.plant.derivative.PlanarDerivative`) then
+    uses them, as NumPy's per-call cost is larger than the arithmetic on three values. A twin
+    is used only when the class that defines the array method defines the twin too (a
+    subclass that overrides ``bias`` alone is called through ``bias``).
     """
 
     #: inertia matrix, including added mass (3 x 3) [kg, kg, kg m^2]
