@@ -213,8 +213,9 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
     stop_reason = ""
     for k in range(steps):
         t = k * dt
-        d_true = efficiency(t, state)
-        d_est = d_true if estimate is None else estimate(t, state)
+        d_true = efficiency(t, state)  # read-only, shared between the steps of an interval
+        # the controller gets its own copy (it may keep it)
+        d_est = d_true.copy() if estimate is None else estimate(t, state)
         out = controller.step(t, state, d_est)
         if out.law_changed and out.errors is not None:
             mode = out.law
