@@ -346,3 +346,18 @@ def test_the_actuator_thrust_is_apply_checked_bit_for_bit():
     for command in rng.uniform(-2.0, 2.0, (50, 2)):
         want = plain.apply_checked(command, np.zeros(2), 0.01, np.ones(2)).thrust
         assert np.array_equal(plain.thrust(command, np.zeros(2), 0.01), want)
+
+
+def test_a_pickled_vehicle_drops_its_caches_and_steps_the_same():
+    import pickle
+
+    vehicle = _vehicle(FOSSEN, CURRENTS["constant"], efficiency={0: StepEfficiency(0.5, 0.0)})
+    state, thrust = np.array([0.0, 1.0, 0.2, 0.5, 0.1, 0.0]), np.full(4, 10.0)
+    first = PlantStepper(vehicle, "rk4").step(0.0, state, thrust, 0.01)
+    vehicle.actuator.thrust(thrust, np.zeros(4), 0.01)
+    restored = pickle.loads(pickle.dumps(vehicle))
+    assert restored._planar is None and restored.efficiency._steady[2] is None
+    assert restored.actuator._constants == (0.0, ())
+    assert np.array_equal(PlantStepper(restored, "rk4").step(0.0, state, thrust, 0.01), first)
+    assert np.array_equal(restored.actuator.thrust(thrust, np.zeros(4), 0.01),
+                          vehicle.actuator.thrust(thrust, np.zeros(4), 0.01))

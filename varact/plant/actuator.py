@@ -75,6 +75,11 @@ class ActuatorModel:
         self._constants: tuple[float, tuple[tuple[float, float, float, float], ...]] = \
             (0.0, ())
 
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_constants"] = (0.0, ())  # rebuilt at the first thrust()
+        return state
+
     def apply(
         self,
         command: ArrayLike,

@@ -440,6 +440,11 @@ class VehicleEfficiency:
         # (start, end, value): d on [start, end), replaced as one tuple (threads read it)
         self._steady: tuple[float, float, NDArray[np.float64] | None] = (0.0, 0.0, None)
 
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_steady"] = (0.0, 0.0, None)  # a cache: rebuilt at the first call
+        return state
+
     @classmethod
     def nominal(cls, n: int) -> VehicleEfficiency:
         """All thrusters at efficiency 1 for ever."""

@@ -119,6 +119,11 @@ class Vehicle:
             planar = self._planar = PlanarDerivative(self)
         return planar
 
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_planar"] = None  # rebuilt at first use
+        return state
+
     @property
     def thruster_names(self) -> list[str]:
         """Thruster labels: their ``name``, else ``"T1"`` ... ``"Tn"`` (1-based, as in figures)."""
