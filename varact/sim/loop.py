@@ -9,6 +9,12 @@ integrates with the *true* efficiencies over the step (RK4 by default, ``substep
 if asked). The virtual target's arc length ``s`` is a controller state, advanced once per step.
 :func:`simulate` is only this loop and the recorder; everything a control step does is in the
 controller, which a user's own loop can call the same way.
+
+The loop's own work is small next to the controller's: the actuator model and the integration
+run on Python floats (:meth:`~varact.plant.ActuatorModel.thrust`,
+:class:`~varact.plant.stepper.PlantStepper`), the efficiencies of piecewise-constant schedules
+are evaluated once per interval between events, and the recorder writes rows of preallocated
+arrays; the DataFrame is built once, at the end.
 """
 
 from __future__ import annotations
