@@ -23,6 +23,7 @@ efficiency ``d_i -> 0`` the inverse grows like ``1 / d_i`` until the rank switch
 
 from __future__ import annotations
 
+import math
 from time import perf_counter
 
 import numpy as np
@@ -64,8 +65,67 @@ def _thin_svd(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return u, sv, vt
 
 
+#: a 3-column matrix of 1 to 3 rows is solved in closed form when its rows are this far from
+#: dependent (the ratio below); the error is then a few 1e-16 / ratio relative, else the SVD
+_CLOSED_FORM_RATIO = 1e-3
+
+
+def _cross(a: tuple[float, float, float], b: tuple[float, float, float]
+           ) -> tuple[float, float, float]:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _dot(a: tuple[float, float, float], b: tuple[float, float, float]) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _closed_form(rows: list, rhs: list) -> list[float] | None:
+    """``pinv(G) t`` for a 3-column ``G`` of full row rank, by cross products, or ``None``.
+
+    One row ``r``: ``t r / |r|^2``. Two rows, with ``c = r0 x r1`` normal to their plane:
+    ``(t0 (r1 x c) + t1 (c x r0)) / |c|^2``, which satisfies both rows and is orthogonal to
+    ``c`` (in the row space: the minimum-norm solution). Three rows: ``G^-1 t = (t0 (r1 x r2)
+    + t1 (r2 x r0) + t2 (r0 x r1)) / det``. ``None`` when the rows are nearly dependent
+    (``|c|`` or ``|det|`` below :data:`_CLOSED_FORM_RATIO` times the product of the row
+    lengths): the SVD, with NumPy's cutoff, handles those.
+    """
+    if len(rows) == 1:
+        r = rows[0]
+        norm2 = _dot(r, r)
+        if not norm2 > 0.0:
+            return None
+        scale = rhs[0] / norm2
+        return [scale * r[0], scale * r[1], scale * r[2]]
+    if len(rows) == 2:
+        r0, r1 = rows
+        c = _cross(r0, r1)
+        c2 = _dot(c, c)
+        if not c2 > (_CLOSED_FORM_RATIO ** 2) * _dot(r0, r0) * _dot(r1, r1):
+            return None
+        a, b = _cross(r1, c), _cross(c, r0)
+        t0, t1 = rhs[0] / c2, rhs[1] / c2
+        return [t0 * a[0] + t1 * b[0], t0 * a[1] + t1 * b[1], t0 * a[2] + t1 * b[2]]
+    r0, r1, r2 = rows
+    a, b, c = _cross(r1, r2), _cross(r2, r0), _cross(r0, r1)
+    det = _dot(r0, a)
+    lengths = math.sqrt(_dot(r0, r0) * _dot(r1, r1) * _dot(r2, r2))
+    if not abs(det) > _CLOSED_FORM_RATIO * lengths:
+        return None
+    t0, t1, t2 = rhs[0] / det, rhs[1] / det, rhs[2] / det
+    return [t0 * a[0] + t1 * b[0] + t2 * c[0], t0 * a[1] + t1 * b[1] + t2 * c[1],
+            t0 * a[2] + t1 * b[2] + t2 * c[2]]
+
+
 def _pinv_solve(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """``pinv(matrix) @ rhs`` from one thin SVD (same cutoff as :func:`numpy.linalg.pinv`)."""
+    """``pinv(matrix) @ rhs`` (the cutoff of :func:`numpy.linalg.pinv`).
+
+    Three columns and up to three well-separated rows: in closed form (:func:`_closed_form`);
+    otherwise from one thin SVD.
+    """
+    if matrix.shape[1] == 3 and matrix.shape[0] <= 3:
+        solution = _closed_form(matrix.tolist(), rhs.tolist())
+        if solution is not None:
+            return np.array(solution)
     u, sv, vt = _thin_svd(matrix)
     cutoff = max(matrix.shape) * _EPS * sv[0] if sv.size else 0.0
     if sv.size and sv[-1] > cutoff:  # (descending) every one kept: no selection to make
