@@ -361,3 +361,17 @@ def test_a_pickled_vehicle_drops_its_caches_and_steps_the_same():
     assert np.array_equal(PlantStepper(restored, "rk4").step(0.0, state, thrust, 0.01), first)
     assert np.array_equal(restored.actuator.thrust(thrust, np.zeros(4), 0.01),
                           vehicle.actuator.thrust(thrust, np.zeros(4), 0.01))
+
+
+class FlickeringStep(StepEfficiency):
+    """A step whose value also changes before it (its own ``__call__``, inherited intervals)."""
+
+    def __call__(self, t, state=None):
+        return 0.5 if 0.3 <= t < 0.6 else super().__call__(t, state)
+
+
+def test_a_subclass_changing_the_value_is_not_cached_on_its_parents_intervals():
+    schedule = FlickeringStep(1.0, 0.0)
+    efficiency = VehicleEfficiency(2, [schedule, StepEfficiency(2.0, 0.5)])
+    for t in (0.0, 0.1, 0.35, 0.5, 0.7, 1.0, 1.5):
+        assert efficiency.shared_value(t).tolist() == [schedule(t), 1.0 if t < 2.0 else 0.5]

@@ -375,6 +375,18 @@ class CallableEfficiency(EfficiencySchedule):
         return self._depends_on_state
 
 
+def _own_steady_interval(schedule: EfficiencySchedule) -> bool:
+    """Whether the class that defines ``__call__`` also defines ``steady_interval``.
+
+    A subclass that changes the value (its own ``__call__``) but inherits its parent's
+    intervals might not be steady on them: it is evaluated at every call instead.
+    """
+    for cls in type(schedule).__mro__:
+        if "__call__" in cls.__dict__:
+            return "steady_interval" in cls.__dict__ and cls is not EfficiencySchedule
+    return False
+
+
 ScheduleLike = EfficiencySchedule | float | Callable[[float, NDArray[np.float64] | None], float]
 
 
@@ -434,9 +446,8 @@ class VehicleEfficiency:
             per_thruster = [_as_schedule(f"schedules[{i}]", s) for i, s in enumerate(schedules)]
         self.schedules: tuple[EfficiencySchedule, ...] = tuple(per_thruster)
         self.depends_on_state = any(s.depends_on_state for s in self.schedules)
-        # schedules whose class has no steady intervals are evaluated at every call
-        self._can_be_steady = all(type(s).steady_interval is not
-                                  EfficiencySchedule.steady_interval for s in self.schedules)
+        # schedules without steady intervals of their own are evaluated at every call
+        self._can_be_steady = all(_own_steady_interval(s) for s in self.schedules)
         # (start, end, value): d on [start, end), replaced as one tuple (threads read it)
         self._steady: tuple[float, float, NDArray[np.float64] | None] = (0.0, 0.0, None)
 
