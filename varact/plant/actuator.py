@@ -8,6 +8,7 @@ over dt, and finally the efficiency d_i, which scales the thrust that reaches th
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -69,6 +70,15 @@ class ActuatorModel:
             [np.inf if t.rate_limit is None else t.rate_limit for t in self.thrusters]
         )
         self._has_rate_limits = bool(np.isfinite(self.rate_limits).any())
+        # (dt, per thruster (f_min, f_max, dead zone, rate_limit * dt)) as floats, for
+        # thrust() (the closed loop's hot path); replaced as one tuple (threads read it)
+        self._constants: tuple[float, tuple[tuple[float, float, float, float], ...]] = \
+            (0.0, ())
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_constants"] = (0.0, ())  # rebuilt at the first thrust()
+        return state
 
     def apply(
         self,
@@ -139,3 +149,30 @@ class ActuatorModel:
             in_dead_zone=in_dead_zone,
             rate_limited=rate_limited,
         )
+
+    def thrust(self, command: NDArray[np.float64], previous: NDArray[np.float64],
+               dt: float) -> NDArray[np.float64]:
+        """The thrust :meth:`apply_checked` produces (n,) [N], without the other fields.
+
+        The same arithmetic thruster by thruster on floats (the closed loop calls this every
+        control step): saturation, dead zone, rate limit against ``previous`` over ``dt``.
+        Arguments as for :meth:`apply_checked`, already checked; ``previous`` is required.
+        """
+        span, constants = self._constants
+        if span != dt:
+            reach = (self.rate_limits * dt).tolist() if self._has_rate_limits \
+                else [math.inf] * self.n
+            constants = tuple(zip(self.lower.tolist(), self.upper.tolist(),
+                                  self.dead_zones.tolist(), reach, strict=True))
+            self._constants = (dt, constants)
+        produced = []
+        for f, p, (low, high, zone, reach) in zip(command.tolist(), previous.tolist(),
+                                                   constants, strict=True):
+            f = min(max(f, low), high)
+            if zone and abs(f) < zone and f != 0.0:
+                f = 0.0
+            step = f - p
+            if abs(step) > reach:
+                f = p + min(max(step, -reach), reach)
+            produced.append(f)
+        return np.array(produced)

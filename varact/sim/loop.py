@@ -9,10 +9,17 @@ integrates with the *true* efficiencies over the step (RK4 by default, ``substep
 if asked). The virtual target's arc length ``s`` is a controller state, advanced once per step.
 :func:`simulate` is only this loop and the recorder; everything a control step does is in the
 controller, which a user's own loop can call the same way.
+
+The loop's own work is small next to the controller's: the actuator model and the integration
+run on Python floats (:meth:`~varact.plant.ActuatorModel.thrust`,
+:class:`~varact.plant.stepper.PlantStepper`), the efficiencies of piecewise-constant schedules
+are evaluated once per interval between events, and the recorder writes rows of preallocated
+arrays; the DataFrame is built once, at the end.
 """
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
@@ -28,7 +35,8 @@ from varact.control import Controller, ControlOutput, TaskValues
 from varact.errors import ValidationError
 from varact.guidance import wrap_angle
 from varact.plant import Vehicle, VehicleEfficiency, check_efficiency
-from varact.plant.integrators import INTEGRATORS, integrate
+from varact.plant.integrators import INTEGRATORS
+from varact.plant.stepper import PlantStepper
 from varact.sim import columns as col
 from varact.sim.budget import check_run_budget
 from varact.sim.metrics import ActuatorLimits, MetricOptions, compute_metrics
@@ -202,19 +210,18 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
     ]
     recorder = _Recorder(steps, vehicle)
     previous_thrust = np.zeros(vehicle.n_thrusters)
-    efficiency = vehicle.efficiency
-    derivative = vehicle.derivative
-    apply = vehicle.actuator.apply_checked
+    efficiency = vehicle.efficiency.shared_value
+    actuate = vehicle.actuator.thrust
+    plant = PlantStepper(vehicle, method, substeps)
     bound = options.divergence_bound
-    # one fixed step per control period: call the step directly (what integrate would do)
-    one_step = INTEGRATORS.get(method) if substeps == 1 else None
     end_reported = False
     in_fallback = False
     stop_reason = ""
     for k in range(steps):
         t = k * dt
-        d_true = efficiency(t, state)
-        d_est = d_true if estimate is None else estimate(t, state)
+        d_true = efficiency(t, state)  # read-only, shared between the steps of an interval
+        # the controller gets its own copy (it may keep it)
+        d_est = d_true.copy() if estimate is None else estimate(t, state)
         out = controller.step(t, state, d_est)
         if out.law_changed and out.errors is not None:
             mode = out.law
@@ -225,9 +232,8 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
         if out.fallback and not in_fallback:
             events.append(SimEvent(t, "fallback", out.message, {"status": out.status}))
         in_fallback = out.fallback
-        command = out.forces
-        actuated = apply(command, previous_thrust, dt, d_true)
-        recorder.record(k, state, out, actuated.thrust, d_true, d_est)
+        thrust = actuate(out.forces, previous_thrust, dt)
+        recorder.record(k, state, out, thrust, d_true, d_est)
         if out.errors is None:  # guidance could not produce finite tasks: the run diverged
             events.append(SimEvent(t, "diverged", f"guidance failed: {out.message}",
                                    {"status": out.status}))
@@ -238,14 +244,7 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
                                    "the run stops", {}))
             stop_reason = "path-end"
             break
-        # plant over the control period, command held
-        thrust = actuated.thrust
-        if one_step is not None:
-            state = one_step(lambda time, x, held=thrust: derivative(time, x, held), t, state,
-                             dt)
-        else:
-            state = integrate(lambda time, x, held=thrust: derivative(time, x, held), t,
-                              state, dt, method=method, substeps=substeps)
+        state = plant.step(t, state, thrust, dt)  # over the control period, thrust held
         previous_thrust = thrust
         if out.reached_end and controller.follower.target.end == "hold" and not end_reported:
             events.append(SimEvent(t + dt, "path-end", "the target reached the end of the "
@@ -254,7 +253,7 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
         if bar is not None:
             bar.update(1)
         y1 = out.errors.y1
-        finite = bool(np.isfinite(state).all())
+        finite = math.isfinite(sum(state.tolist())) or bool(np.isfinite(state).all())
         if not finite or abs(y1) > bound:
             events.append(SimEvent(t + dt, "diverged", "non-finite state" if not finite else
                                    f"|y1| = {abs(y1):.3g} m > {bound:g} m", {}))
@@ -310,8 +309,8 @@ class _Recorder:
         self.delta = np.full(steps, np.nan)
         self.orientation_error = np.full(steps, np.nan)
         self.alloc_time = np.full(steps, np.nan)
-        self.per_thruster = {kind: np.full((steps, self.n), np.nan) for kind in
-                             ("command", "thrust", "efficiency", "estimate")}
+        self.commands, self.thrusts, self.efficiencies, self.estimates = (
+            np.full((steps, self.n), np.nan) for _ in range(4))
         self.fallback = np.zeros(steps, dtype=bool)
         self.modes: list[str] = []
         self.statuses: list[str] = []
@@ -338,11 +337,10 @@ class _Recorder:
         if theta_d is not None:
             self.orientation_error[k] = wrap_angle(theta_d - state[2])
         self.alloc_time[k] = out.timings.allocation
-        per_thruster = self.per_thruster
-        per_thruster["command"][k] = out.forces
-        per_thruster["thrust"][k] = thrust
-        per_thruster["efficiency"][k] = d_true
-        per_thruster["estimate"][k] = d_est
+        self.commands[k] = out.forces
+        self.thrusts[k] = thrust
+        self.efficiencies[k] = d_true
+        self.estimates[k] = d_est
         self.fallback[k] = out.fallback
         self.modes.append(out.law)
         self.statuses.append(out.status)
@@ -389,14 +387,14 @@ class _Recorder:
         data["delta"] = self.delta[:count]
         data["orientation_error"] = self.orientation_error[:count]
         data["law"] = self.modes[:count]
-        commands = self.per_thruster["command"][:count]
+        commands = self.commands[:count]
         saturated = ((commands >= self._upper - self._tolerance)
                      | (commands <= self._lower + self._tolerance))
         for i in range(self.n):
             data[col.command_column(i)] = commands[:, i]
-            data[col.thrust_column(i)] = self.per_thruster["thrust"][:count, i]
-            data[col.efficiency_column(i)] = self.per_thruster["efficiency"][:count, i]
-            data[col.estimate_column(i)] = self.per_thruster["estimate"][:count, i]
+            data[col.thrust_column(i)] = self.thrusts[:count, i]
+            data[col.efficiency_column(i)] = self.efficiencies[:count, i]
+            data[col.estimate_column(i)] = self.estimates[:count, i]
             data[col.saturated_column(i)] = saturated[:, i]
         for name, values in self._task_columns(count).items():
             for row in range(values["target"].shape[1]):
