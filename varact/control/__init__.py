@@ -13,7 +13,8 @@ See ``docs/own-loop.md`` for using it in your own loop.
 """
 
 from varact.control.controller import Controller, as_allocator, as_follower
+from varact.control.current_observer import CurrentEstimate, CurrentObserver
 from varact.control.output import ControlOutput, StepTimings, TaskValues
 
-__all__ = ["ControlOutput", "Controller", "StepTimings", "TaskValues", "as_allocator",
-           "as_follower"]
+__all__ = ["ControlOutput", "Controller", "CurrentEstimate", "CurrentObserver", "StepTimings",
+           "TaskValues", "as_allocator", "as_follower"]

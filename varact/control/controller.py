@@ -137,6 +137,10 @@ class Controller:
     records
         Also return the guidance task stack, the allocation problem and the allocation result
         in every :class:`ControlOutput` (slower: the objects are built every step).
+    current_observer
+        Optional :class:`~varact.control.CurrentObserver`: updated at the top of every step
+        from the state and the last command, its ``model`` (the dynamics in the estimated
+        current) replaces ``vehicle.dynamics`` for the guidance and the allocation problem.
 
     Attributes
     ----------
@@ -162,6 +166,7 @@ class Controller:
         effort: str = "efficiency",
         effort_linear: float = 0.0,
         records: bool = False,
+        current_observer: Any = None,
     ) -> None:
         try:
             geometry = vehicle.geometry
@@ -181,8 +186,15 @@ class Controller:
             allow_inf=True)
         self.thruster_names = list(getattr(vehicle, "thruster_names",
                                            [f"T{i}" for i in range(n)]))
+        self.current_observer = current_observer  # varact.control.CurrentObserver or None
+        if current_observer is not None:  # guidance and problem use the estimated current
+            dynamics = current_observer.model
         self.dynamics = dynamics
         self.follower = as_follower(guidance, dynamics, law)
+        if current_observer is not None and self.follower.dynamics is not dynamics:
+            raise ValidationError("guidance", "a follower built on current_observer.model",
+                                  repr(self.follower.dynamics), "Build the PathFollower "
+                                  "(or law) with observer.model, or pass the path instead.")
         self.allocator = as_allocator(allocator, allocator_options)
         self.allocator_name = getattr(self.allocator, "name", str(allocator))
         self.control_rate = check_positive("control_rate", control_rate)
@@ -230,6 +242,8 @@ class Controller:
         self._workspace: ProblemWorkspace | None = None
         if hasattr(self.allocator, "reset"):
             self.allocator.reset()
+        if self.current_observer is not None:
+            self.current_observer.reset()
         self._initial_s = None if s is None else as_finite_float("s", s)
         if state is not None:
             self.follower.reset(as_finite_array("state", state, (6,)), self._initial_s)
@@ -296,6 +310,8 @@ class Controller:
         """
         started = perf_counter()
         state, d, key = self._check_inputs(state, efficiency_estimate)
+        if self.current_observer is not None:  # the last command, with the A it was made for
+            self.current_observer.update(t, state, self._previous, self._A)
         A = self._actuation(d, key)
         follower = self.follower
         if follower.s is None:

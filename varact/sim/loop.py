@@ -89,6 +89,7 @@ def simulate(
     metric_options: MetricOptions | None = None,
     progress: bool | None = None,
     label: str = "",
+    current_observer: Any = None,
 ) -> SimulationResult:
     """Simulate path following in closed loop.
 
@@ -134,6 +135,9 @@ def simulate(
         Show a progress bar (default: only on an interactive terminal, never under pytest).
     label
         Free label stored in the result.
+    current_observer
+        Optional :class:`~varact.control.CurrentObserver` handed to the controller (an
+        unknown constant current estimated on line; see ``docs/currents.md``).
 
     Returns
     -------
@@ -163,7 +167,8 @@ def simulate(
     steps = _step_count(duration, dt)
     controller = Controller(vehicle, path, allocator, law=law,
                             allocator_options=allocator_options, control_rate=control_rate,
-                            effort=effort, effort_linear=effort_linear)
+                            effort=effort, effort_linear=effort_linear,
+                            current_observer=current_observer)
     controller.reset(state, None if initial_s is None else float(
         as_finite_array("initial_s", initial_s, ())))
     options = metric_options or MetricOptions()
