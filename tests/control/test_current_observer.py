@@ -205,6 +205,23 @@ def test_controller_hook_uses_the_model_resets_and_pickles():
     assert observer.updates == 0
 
 
+def test_an_observer_without_a_model_is_bound_to_the_controller_vehicle():
+    """What a scenario file does: the observer from options only, the path by name."""
+    vehicle = twin_propeller()
+    observer = CurrentObserver(time_constant=1.0)
+    assert observer.model is None
+    with pytest.raises(ValidationError, match="current_observer"):
+        observer.update(0.0, np.zeros(6), None, None)
+    result = simulate(vehicle.with_environment(current=CROSS), LINE, "C'", "hqp",
+                      initial_state=[0, 0, 0, 1, 0, 0], duration=60.0, control_rate=20.0,
+                      current_observer=observer)
+    assert observer.dynamics is vehicle.dynamics
+    np.testing.assert_allclose(observer.estimate, [0.0, 0.3], atol=1e-8)
+    assert _steady_y1(result) < 1e-6
+    other = twin_propeller().dynamics
+    assert observer.bind(other) is observer.model and observer.dynamics is vehicle.dynamics
+
+
 def test_bad_observer_input_is_refused():
     with pytest.raises(ValidationError, match="dynamics"):
         CurrentObserver(object())

@@ -140,7 +140,9 @@ class Controller:
     current_observer
         Optional :class:`~varact.control.CurrentObserver`: updated at the top of every step
         from the state and the last command, its ``model`` (the dynamics in the estimated
-        current) replaces ``vehicle.dynamics`` for the guidance and the allocation problem.
+        current; built on ``vehicle.dynamics`` if the observer has none) replaces
+        ``vehicle.dynamics`` for the guidance and the allocation problem. A ready follower
+        must be built on that model.
 
     Attributes
     ----------
@@ -188,13 +190,13 @@ class Controller:
                                            [f"T{i}" for i in range(n)]))
         self.current_observer = current_observer  # varact.control.CurrentObserver or None
         if current_observer is not None:  # guidance and problem use the estimated current
-            dynamics = current_observer.model
+            dynamics = current_observer.bind(dynamics)
         self.dynamics = dynamics
         self.follower = as_follower(guidance, dynamics, law)
         if current_observer is not None and self.follower.dynamics is not dynamics:
             raise ValidationError("guidance", "a follower built on current_observer.model",
                                   repr(self.follower.dynamics), "Build the PathFollower "
-                                  "(or law) with observer.model, or pass the path instead.")
+                                  "(or law) on observer.bind(dynamics), or pass the path.")
         self.allocator = as_allocator(allocator, allocator_options)
         self.allocator_name = getattr(self.allocator, "name", str(allocator))
         self.control_rate = check_positive("control_rate", control_rate)

@@ -84,7 +84,9 @@ class CurrentObserver:
     ----------
     dynamics
         The vehicle's still-water model (it must separate rigid-body and fluid terms,
-        ``supports_current``). The observer's :attr:`model` wraps it.
+        ``supports_current``). The observer's :attr:`model` wraps it. Without it, the
+        :class:`~varact.control.Controller` the observer is given to binds it to the
+        controller's vehicle model (:meth:`bind`).
     time_constant
         Time constant [s] of the estimation error (to first order it decays as
         ``exp(-t / time_constant)``); larger filters state noise more.
@@ -98,22 +100,19 @@ class CurrentObserver:
 
     Attributes
     ----------
-    model : KnownCurrentModel
+    model : KnownCurrentModel | None
         ``dynamics`` in the estimated current: give it to the guidance and the problem builder
-        (a :class:`~varact.control.Controller` built with ``current_observer=`` does).
+        (a :class:`~varact.control.Controller` built with ``current_observer=`` does). None
+        until the observer is bound to a model.
     current : CurrentEstimate
         The estimate the model reads.
     updates : int
         Number of updates since the last reset.
     """
 
-    def __init__(self, dynamics: Dynamics, time_constant: float = 2.0,
+    def __init__(self, dynamics: Dynamics | None = None, time_constant: float = 2.0,
                  initial_current: ArrayLike = (0.0, 0.0), substeps: int = 1,
                  rcond: float = 1e-6):
-        if not isinstance(dynamics, Dynamics) or not dynamics.supports_current:
-            raise ValidationError("dynamics", "a Dynamics model that separates rigid-body and "
-                                  "fluid terms (supports_current)", repr(dynamics))
-        self.dynamics = dynamics
         self.time_constant = check_positive("time_constant", time_constant)
         self.initial_current = as_finite_array("initial_current", initial_current, (2,)).copy()
         if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
@@ -121,10 +120,27 @@ class CurrentObserver:
         self.substeps = substeps
         self.rcond = check_positive("rcond", rcond)
         self.current = CurrentEstimate(self.initial_current)
+        self.dynamics: Dynamics | None = None
+        self.model: KnownCurrentModel | None = None
+        if dynamics is not None:
+            self.bind(dynamics)
+        self.reset()
+
+    def bind(self, dynamics: Dynamics) -> KnownCurrentModel:
+        """Return :attr:`model`, built on ``dynamics`` if the observer has no model yet.
+
+        An observer built with its own ``dynamics`` keeps it (``dynamics`` is then ignored).
+        """
+        if self.model is not None:
+            return self.model
+        if not isinstance(dynamics, Dynamics) or not dynamics.supports_current:
+            raise ValidationError("dynamics", "a Dynamics model that separates rigid-body and "
+                                  "fluid terms (supports_current)", repr(dynamics))
+        self.dynamics = dynamics
         self.model = KnownCurrentModel(dynamics, self.current)
         self._M_inv = np.asarray(dynamics.M_inv, dtype=float)
         self._M_A = np.asarray(dynamics.added_mass_matrix, dtype=float)
-        self.reset()
+        return self.model
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -206,6 +222,9 @@ class CurrentObserver:
         numpy.ndarray
             The estimate ``(V_x, V_y)`` [m/s] after the update (the observer's own array).
         """
+        if self.model is None:
+            raise ValidationError("current_observer", "an observer bound to a dynamics model "
+                                  "(CurrentObserver(dynamics) or bind(dynamics))", "unbound")
         last = self._last
         V = self.current._velocity
         if last is not None and actuation is not None and previous_command is not None:
