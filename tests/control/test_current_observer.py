@@ -232,6 +232,8 @@ def test_bad_observer_input_is_refused():
     with pytest.raises(ValidationError, match="initial_current"):
         CurrentObserver(LapierreAUV(), initial_current=[0.1, math.nan])
     vehicle = seed_auv()
+    with pytest.raises(ValidationError, match="current observer"):
+        Controller(vehicle, LINE, current_observer=CurrentObserver()).to_iosystem()
     follower = PathFollower(LINE, vehicle.dynamics)  # not built on the observer's model
     with pytest.raises(ValidationError, match="current_observer.model"):
         Controller(vehicle, follower, current_observer=CurrentObserver(vehicle.dynamics))

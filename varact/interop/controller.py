@@ -63,6 +63,10 @@ class SteppedController:
     def __init__(self, controller: Controller):
         if not isinstance(controller, Controller):
             raise ValidationError("controller", "a varact.control.Controller", controller)
+        if getattr(controller, "current_observer", None) is not None:
+            raise ValidationError("controller", "a controller without a current observer (its "
+                                  "estimate is memory the I/O system does not carry)",
+                                  "current_observer set")
         self.controller = controller
         self._cache: dict[bytes, tuple[ControlOutput, float]] = {}
         self._cache_time: float | None = None
