@@ -52,6 +52,22 @@ def test_sensitivity_is_the_derivative_of_the_bias_in_the_current(dynamics):
                                    atol=1e-6 * scale)
 
 
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_prediction_is_the_plant_step_in_the_estimated_current(substeps):
+    """The predictor is the loop's RK4 step of a plant in the estimated current."""
+    vehicle = twin_propeller()
+    observer = CurrentObserver(vehicle.dynamics, substeps=substeps)
+    observer.current.set(np.array([0.2, -0.1]))
+    plant = vehicle.with_environment(current=ConstantCurrent([0.2, -0.1]))
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        state = _random_state(rng)
+        forces = rng.uniform(-50, 50, vehicle.n_thrusters)
+        expected = plant.step(0.0, state, forces, 0.05, substeps=substeps)
+        predicted = observer.predict(state, vehicle.geometry @ forces, 0.05)
+        np.testing.assert_allclose(predicted, expected, rtol=1e-13, atol=1e-13)
+
+
 def _open_loop(dynamics, current, steps, h=0.05, time_constant=1.0, seed=3):
     """The observer on a plant trajectory driven by random forces (no controller)."""
     plant = KnownCurrentModel(dynamics, ConstantCurrent(current))

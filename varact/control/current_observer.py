@@ -175,14 +175,25 @@ class CurrentObserver:
         return -(fluid[:, :2] + r * (self._M_A[:, :2] @ _S)) @ R_T
 
     def predict(self, state: Array, tau: Array, h: float) -> Array:
-        """The state after ``h`` [s] with ``tau`` held, in the estimated current (RK4)."""
-        model = self.model
-        M_inv = self._M_inv
+        """The state after ``h`` [s] with ``tau`` held, in the estimated current (RK4).
+
+        The bias is :attr:`model`'s (``bias_in_current`` of the inner model with the body-frame
+        current of the estimate), evaluated inline without the input checks of ``bias``.
+        """
+        inner = self.dynamics
+        rigid, fluid = inner.rigid_body_bias, inner.fluid_bias
+        M_inv, M_A = self._M_inv, self._M_A
+        vx, vy = self.current._velocity
 
         def f(x: Array) -> Array:
             c, s = math.cos(x[2]), math.sin(x[2])
-            nu_dot = M_inv @ (tau - model.bias(x))
-            return np.array([c * x[3] - s * x[4], s * x[3] + c * x[4], x[5],
+            u_c, v_c = c * vx + s * vy, -s * vx + c * vy
+            nu = x[3:6]
+            r = x[5]
+            bias = (rigid(nu) + fluid(nu - np.array([u_c, v_c, 0.0]))
+                    - M_A @ np.array([r * v_c, -r * u_c, 0.0]))
+            nu_dot = M_inv @ (tau - bias)
+            return np.array([c * x[3] - s * x[4], s * x[3] + c * x[4], r,
                              nu_dot[0], nu_dot[1], nu_dot[2]])
 
         step = h / self.substeps
