@@ -136,16 +136,17 @@ CASES = {  # vehicle, path, law, allocator, duration [s], start, orientation
     "seed-line": (seed_auv, LINE, "C", "qp", 60.0, [0, 0, 0, 1, 0, 0], FixedHeading(0.0)),
     "seed-circle": (seed_auv, CIRCLE, "C", "qp", 60.0, [0, -20, 0, 1, 0, 0],
                     FixedHeading(0.0)),
-    "twin-line": (twin_propeller, LINE, "C'", "hqp", 90.0, [0, 0, 0, 1, 0, 0], None),
+    "twin-line": (twin_propeller, LINE, "C'", "hqp", 60.0, [0, 0, 0, 1, 0, 0], None),
     "twin-circle": (twin_propeller, CIRCLE, "C'", "hqp", 90.0, [0, -20, 0, 1, 0, 0], None),
 }
 
 
-@pytest.mark.parametrize("case", list(CASES))
+@pytest.mark.parametrize("case", [pytest.param(case, marks=pytest.mark.slow)
+                                  if case == "twin-circle" else case for case in CASES])
 def test_estimator_removes_the_steady_cross_track_error_of_an_unknown_current(case):
     """Measured (max |y1| over the last 10 s, plain -> estimator): seed line 1.44e-2 ->
-    7.8e-11 m, seed circle 5.9e-3 -> 2.7e-5 m, twin line 0.677 -> 1.0e-8 m, twin circle
-    0.269 -> 9.9e-6 m."""
+    7.8e-11 m, seed circle 5.9e-3 -> 2.7e-5 m, twin line (60 s) 0.677 -> 1.1e-8 m, twin
+    circle (90 s: the plain law settles slowly) 0.269 -> 9.9e-6 m."""
     make, path, law, allocator, duration, start, orientation = CASES[case]
     vehicle = make()
     plain = _steady_y1(_run(vehicle, path, law, allocator, None, duration, start,
