@@ -17,6 +17,7 @@ from varact.plant import (
     KnownCurrentModel,
     LapierreAUV,
     RigidBody,
+    StateNoise,
     StepEfficiency,
     seed_auv,
     twin_propeller,
@@ -196,6 +197,30 @@ def test_without_current_the_estimate_stays_zero_and_the_run_is_unchanged(case):
     assert np.abs(observer.estimate).max() < 1e-12
     for column in ("x", "y", "theta_m", "u", "v", "r", "y1"):
         np.testing.assert_allclose(observed[column], plain[column], rtol=0, atol=1e-9)
+
+
+def test_estimate_under_velocity_noise_stays_near_the_current():
+    """The twin propeller with measured velocities noisy (5 mm/s, 2 mrad/s): measured mean
+    (2.7e-4, 0.3003) m/s, scatter (2.7e-3, 1.1e-3) m/s, max |y1| 3.0e-3 m over the last 20 s
+    (the plain law's offset is 0.677 m). Docs: the seed AUV's estimate is biased under noise."""
+    vehicle = twin_propeller()
+    observer = CurrentObserver(vehicle.dynamics)
+    controller = Controller(vehicle, LINE, "hqp", law="C'", control_rate=20.0,
+                            current_observer=observer)
+    plant = vehicle.with_environment(current=CROSS,
+                                     state_noise=StateNoise([0, 0, 0, 5e-3, 5e-3, 2e-3], seed=1))
+    state = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0])
+    controller.reset(state)
+    estimates, errors = [], []
+    for k in range(1200):
+        out = controller.step(0.05 * k, plant.measured_state(0.05 * k, state))
+        state = plant.step(0.05 * k, state, out.forces, 0.05)
+        estimates.append(observer.estimate)
+        errors.append(abs(out.errors.y1))
+    last = np.array(estimates[-400:])
+    assert np.abs(last.mean(axis=0) - [0.0, 0.3]).max() < 3e-3
+    assert last.std(axis=0).max() < 6e-3
+    assert max(errors[-400:]) < 1e-2
 
 
 def test_controller_hook_uses_the_model_resets_and_pickles():
