@@ -13,6 +13,7 @@ controller, which a user's own loop can call the same way.
 
 from __future__ import annotations
 
+import inspect
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
@@ -28,6 +29,7 @@ from varact.control import Controller, ControlOutput, TaskValues
 from varact.errors import ValidationError
 from varact.guidance import wrap_angle
 from varact.plant import Vehicle, VehicleEfficiency, check_efficiency
+from varact.plant.dynamics import Dynamics
 from varact.plant.integrators import INTEGRATORS, integrate
 from varact.sim import columns as col
 from varact.sim.budget import check_run_budget
@@ -89,6 +91,8 @@ def simulate(
     metric_options: MetricOptions | None = None,
     progress: bool | None = None,
     label: str = "",
+    controller_model: Dynamics | None = None,
+    controller_options: Mapping[str, Any] | None = None,
 ) -> SimulationResult:
     """Simulate path following in closed loop.
 
@@ -134,6 +138,17 @@ def simulate(
         Show a progress bar (default: only on an interactive terminal, never under pytest).
     label
         Free label stored in the result.
+    controller_model
+        The dynamics the controller believes (its ``M`` and ``bias``, e.g. a still-water
+        model in a current, or a :class:`~varact.plant.KnownCurrentModel`); default the
+        plant's ``vehicle.dynamics``. A ``law`` given as a name builds its follower on it.
+    controller_options
+        Further keyword arguments of the :class:`~varact.control.Controller`.
+
+    Every step the controller is handed ``vehicle.measured_state(t, state)`` (the state plus
+    the vehicle's ``state_noise``, if any; the state itself otherwise), and the plant
+    integrates the true state. The recorded state columns are the true state; the path errors
+    (``y1``, ...) are those the controller computed from the measured state.
 
     Returns
     -------
@@ -161,14 +176,42 @@ def simulate(
     state = vehicle.check_state(initial_state, "initial_state")
     check_run_budget(duration, control_rate, substeps, vehicle.n_thrusters, initial_position=state)
     steps = _step_count(duration, dt)
-    controller = Controller(vehicle, path, allocator, law=law,
+    believed = vehicle if controller_model is None else Vehicle(
+        vehicle.thrusters, _checked_model(controller_model), name=vehicle.name)
+    _check_controller_options(controller_options)
+    controller = Controller(believed, path, allocator, law=law,
                             allocator_options=allocator_options, control_rate=control_rate,
-                            effort=effort, effort_linear=effort_linear)
-    controller.reset(state, None if initial_s is None else float(
+                            effort=effort, effort_linear=effort_linear,
+                            **(controller_options or {}))
+    controller.reset(vehicle.measured_state(0.0, state), None if initial_s is None else float(
         as_finite_array("initial_s", initial_s, ())))
     options = metric_options or MetricOptions()
     return _run(controller, vehicle, state, estimate, steps, dt, method, substeps, options,
                 duration, _progress(steps, progress), label)
+
+
+def _checked_model(model: Any) -> Dynamics:
+    if not isinstance(model, Dynamics):
+        raise ValidationError("controller_model", "a varact.plant.dynamics.Dynamics model "
+                              "(or None: the plant's)", model)
+    return model
+
+
+def _check_controller_options(options: Mapping[str, Any] | None) -> None:
+    if options is None:
+        return
+    if not isinstance(options, Mapping):
+        raise ValidationError("controller_options", "a mapping of Controller keywords", options)
+    known = set(inspect.signature(Controller).parameters) - {"vehicle", "guidance",
+                                                            "allocator", "law",
+                                                            "allocator_options",
+                                                            "control_rate", "effort",
+                                                            "effort_linear"}
+    for key in options:
+        if key not in known:
+            raise ValidationError("controller_options", "keywords of varact.control.Controller "
+                                  "that simulate does not set itself: " + ", ".join(
+                                      sorted(known)), key)
 
 
 def _step_count(duration: float, dt: float) -> int:
@@ -208,14 +251,17 @@ def _run(controller: Controller, vehicle: Vehicle, state: NDArray[np.float64], e
     bound = options.divergence_bound
     # one fixed step per control period: call the step directly (what integrate would do)
     one_step = INTEGRATORS.get(method) if substeps == 1 else None
+    # the controller sees the measured state (state noise), the plant integrates the true one
+    measure = vehicle.measured_state if vehicle.state_noise is not None else None
     end_reported = False
     in_fallback = False
     stop_reason = ""
     for k in range(steps):
         t = k * dt
         d_true = efficiency(t, state)
-        d_est = d_true if estimate is None else estimate(t, state)
-        out = controller.step(t, state, d_est)
+        seen = state if measure is None else measure(t, state)
+        d_est = d_true if estimate is None else estimate(t, seen)
+        out = controller.step(t, seen, d_est)
         if out.law_changed and out.errors is not None:
             mode = out.law
             kind = "cannot-follow" if mode == "none" else (
