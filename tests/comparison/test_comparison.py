@@ -196,6 +196,14 @@ def test_saturating_scenario_saturates_and_still_holds_the_path(library_run, sce
     assert _tail_y1(result, expect.get("tail", 5.0)) <= expect["threshold"]
 
 
+@pytest.mark.parametrize(("scenario", "allocator"),
+                         _cases(ALLOCATORS, lambda e: "offset_at_least" in e))
+def test_a_model_that_leaves_an_offset_leaves_it(library_run, scenario, allocator):
+    expect = SCENARIOS[scenario].expect
+    result = library_run(scenario, allocator)
+    assert _tail_y1(result, expect.get("tail", 5.0)) >= expect["offset_at_least"]
+
+
 # ---------------------------------------------------------------------------------------------
 # events: a double failure is an event, not a crash
 

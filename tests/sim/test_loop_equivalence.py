@@ -36,6 +36,7 @@ def _scenario_files():
 def reference_loop(scenario, duration):
     """The closed loop composed by hand: states, commands and task targets per step."""
     vehicle = scenario.vehicle
+    model = scenario.controller_dynamics  # the plant's, or the known-current model
     follower = scenario.guidance()
     allocator = allocation.get(scenario.allocator, **scenario.allocator_options)
     allocator.reset()
@@ -43,10 +44,10 @@ def reference_loop(scenario, duration):
     substeps = 1 if scenario.integration_step is None else round(dt / scenario.integration_step)
     steps = max(1, round(duration / dt))
     state = np.asarray(scenario.initial_state, dtype=float)
-    follower.reset(state, scenario.initial_s)
+    follower.reset(vehicle.measured_state(0.0, state), scenario.initial_s)
     n = vehicle.n_thrusters
     finite_rates = np.isfinite(vehicle.rate_limits).any()
-    builder = ProblemBuilder(vehicle.lower, vehicle.upper, M_inv=vehicle.dynamics.M_inv,
+    builder = ProblemBuilder(vehicle.lower, vehicle.upper, M_inv=model.M_inv,
                              dead_zones=vehicle.dead_zones,
                              rate_limits=vehicle.rate_limits if finite_rates else None,
                              dt=dt if finite_rates else None, effort=scenario.effort,
@@ -57,12 +58,12 @@ def reference_loop(scenario, duration):
     for k in range(steps):
         t = k * dt
         d_true = vehicle.efficiency(t, state)
-        d_est = d_true if scenario.estimate is None else scenario.estimate(t, state)
+        seen = vehicle.measured_state(t, state)  # what the controller reads (state noise)
+        d_est = d_true if scenario.estimate is None else scenario.estimate(t, seen)
         A = vehicle.geometry * d_est
-        stack = follower.tasks(t, state, A, vehicle.lower, vehicle.upper)
+        stack = follower.tasks(t, seen, A, vehicle.lower, vehicle.upper)
         if len(stack):
-            problem = builder.build(stack, vehicle.dynamics.bias(state), A, previous_command,
-                                    d_est)
+            problem = builder.build(stack, model.bias(seen), A, previous_command, d_est)
             command = allocator.allocate(problem).forces
         else:
             step = vehicle.rate_limits * dt
@@ -73,7 +74,7 @@ def reference_loop(scenario, duration):
         targets.append({task.name: task.target for task in stack.tasks})
         if stack.finished:
             break
-        state_before = state
+        state_before = seen
         state = integrate(lambda time, x, held=thrust: vehicle.derivative(time, x, held), t,
                           state, dt, method=scenario.method, substeps=substeps)
         previous_command, previous_thrust = command, thrust

@@ -28,6 +28,9 @@ key                        meaning
 ``pinv_zeta_violates``     ... and asks for forces beyond the limits (recorded as violations)
 ``expect_event``           an event kind the run must raise (e.g. ``"cannot-follow"``)
 ``event_at``               when [s]
+``offset_at_least``        |y1| over the last ``tail`` seconds reaches at least this [m] with
+                           every allocator: a model that leaves a steady offset (e.g. a
+                           still-water model in a current)
 =========================  ==================================================================
 """
 
@@ -45,7 +48,7 @@ __all__ = ["EXPECT_KEYS", "library_folder", "library_scenarios", "load_library"]
 EXPECT_KEYS = (
     "converges", "threshold", "tail", "settle_by", "laws", "orientation_error",
     "orientation_dropped_at", "orientation_resumed_at", "saturates", "hold_limits",
-    "pinv_zeta_follows", "pinv_zeta_violates", "expect_event", "event_at",
+    "pinv_zeta_follows", "pinv_zeta_violates", "expect_event", "event_at", "offset_at_least",
 )
 
 

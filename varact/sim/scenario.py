@@ -31,10 +31,12 @@ from varact.guidance import (
     seed_test_curve,
 )
 from varact.plant import Vehicle, VehicleEfficiency
+from varact.plant.dynamics import Dynamics
 from varact.sim.budget import SPEED_RANGE, check_initial_position, check_run_budget
 from varact.sim.loop import simulate
 from varact.sim.metrics import MetricOptions
 from varact.sim.result import SimulationResult
+from varact.sim.scenario_environment import Environment, build_environment
 from varact.sim.scenario_vehicle import build_efficiency, build_vehicle
 from varact.sim.schema import MAX_MAGNITUDE, Table
 
@@ -55,7 +57,7 @@ MIN_PATH_LENGTH = 1e-6
 EXPECT_FLAGS = ("converges", "may_diverge", "saturates", "pinv_zeta_follows",
                 "pinv_zeta_violates")
 #: ``[expect]`` keys holding a size > 0 (a distance [m], an angle [rad], a duration [s])
-EXPECT_SIZES = ("threshold", "tail", "settle_by", "orientation_error")
+EXPECT_SIZES = ("threshold", "tail", "settle_by", "orientation_error", "offset_at_least")
 #: ``[expect]`` keys holding a time of the run, in [0, duration] [s]
 EXPECT_TIMES = ("event_at", "orientation_dropped_at", "orientation_resumed_at")
 #: law names of ``[expect] laws`` (the closed loop's ``law`` column)
@@ -93,6 +95,12 @@ class Scenario:
         Expectations stated by the scenario (``[expect]``), used by the comparison suite.
     source
         The file it came from.
+    environment
+        The ``[environment]`` (current, disturbance, state noise, feed-forward); the
+        ``vehicle`` is already in it.
+    controller_model
+        The controller's dynamics when they differ from the plant's (a
+        :class:`~varact.plant.KnownCurrentModel` for ``feedforward = "known"``), else None.
     """
 
     name: str
@@ -114,12 +122,19 @@ class Scenario:
     metric_options: MetricOptions
     expect: dict[str, Any] = field(default_factory=dict)
     source: str = ""
+    environment: Environment = field(default_factory=Environment)
+    controller_model: Dynamics | None = None
+
+    @property
+    def controller_dynamics(self) -> Dynamics:
+        """The dynamics the controller (and its guidance) believe."""
+        return self.vehicle.dynamics if self.controller_model is None else self.controller_model
 
     def guidance(self) -> PathFollower:
         """A fresh :class:`~varact.guidance.PathFollower` (it keeps state during a run)."""
         o = self.guidance_options
         return PathFollower(
-            o["path"], self.vehicle.dynamics, speed=o["speed"], orientation=o["orientation"],
+            o["path"], self.controller_dynamics, speed=o["speed"], orientation=o["orientation"],
             approach=ApproachAngle(o["theta_a"], o["k_delta"]),
             law_c_options={"k_nu": o["k_nu"], "k_psi": o["k_psi"], "k1": o["k1"],
                            "k0": o["k0"]},
@@ -139,7 +154,9 @@ class Scenario:
             method=self.method, initial_s=self.initial_s,
             estimated_efficiency=self.estimate, allocator_options=options,
             effort=self.effort, effort_linear=self.effort_linear,
-            metric_options=self.metric_options, progress=progress, label=self.name)
+            metric_options=self.metric_options, progress=progress, label=self.name,
+            controller_model=self.controller_model,
+            controller_options=self.environment.controller_options() or None)
 
 
 def _path(table: Table):
@@ -320,6 +337,12 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
         vehicle = build_vehicle(vehicle_table)
     efficiency_tables = top.tables("efficiency", [])
     vehicle = vehicle.with_efficiency(build_efficiency(efficiency_tables, vehicle))
+    environment = Environment()
+    if top.has("environment"):
+        environment = build_environment(top.table("environment"), vehicle.dynamics)
+    vehicle = environment.plant(vehicle)
+    with top.table("environment", {}).building():
+        controller_model = environment.controller_model(vehicle.dynamics)
     estimate = None
     if top.has("estimate"):
         estimate_tables = top.tables("estimate")
@@ -348,7 +371,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>") -> Scenario
     scenario = Scenario(name, description, vehicle, guidance_options, allocator, options,
                         compare, estimate, initial_state, initial_s, duration, control_rate,
                         integration_step, method, effort, effort_linear, metric_options,
-                        expect, source)
+                        expect, source, environment, controller_model)
     try:  # the guidance must be constructible (e.g. law C' on a model without preference)
         scenario.guidance()
     except ValidationError as error:

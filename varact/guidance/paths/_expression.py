@@ -93,9 +93,12 @@ class _FloatConstants(ast.NodeTransformer):
 
 
 def compile_expression(
-    name: str, text: str, variable: str = "t"
-) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    name: str, text: str, variable: str | tuple[str, ...] = "t"
+) -> Callable[..., NDArray[np.float64]]:
     """Return a vectorised function of ``variable`` computing the expression ``text``.
+
+    ``variable`` may be a tuple of names (e.g. ``("t", "x", "y")``): the function then takes
+    one argument per name, in that order.
 
     Raises
     ------
@@ -116,6 +119,7 @@ def compile_expression(
     except (RecursionError, MemoryError):
         raise ValidationError(name, f"an expression nested at most {MAX_DEPTH} levels deep",
                               text, "It is too deeply nested to parse.") from None
+    variables = (variable,) if isinstance(variable, str) else tuple(variable)
     if _depth(tree) > MAX_DEPTH:
         raise ValidationError(name, f"an expression nested at most {MAX_DEPTH} levels deep",
                               text, "Simplify it (e.g. repeated signs or parentheses).")
@@ -124,8 +128,9 @@ def compile_expression(
             raise ValidationError(name, "arithmetic on t with numpy functions only", text,
                                   f"{type(node).__name__} is not allowed")
         if isinstance(node, ast.Name) and node.id not in _FUNCTIONS and node.id not in _CONSTANTS \
-                and node.id != variable:
-            raise ValidationError(name, f"an expression of {variable!r}", text,
+                and node.id not in variables:
+            raise ValidationError(name, f"an expression of {', '.join(map(repr, variables))}",
+                                  text,
                                   f"unknown name {node.id!r}; allowed functions: "
                                   + ", ".join(sorted(_FUNCTIONS)))
         if isinstance(node, ast.Call) and not (isinstance(node.func, ast.Name)
@@ -140,7 +145,7 @@ def compile_expression(
                                       f"{node.value!r:.40} is too large.")
     for node in ast.walk(tree):
         if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow) \
-                and not _uses(node.right, variable):
+                and not any(_uses(node.right, v) for v in variables):
             exponent = _constant_value(node.right)
             if not abs(exponent) <= MAX_EXPONENT:
                 raise ValidationError(name, f"exponents of magnitude <= {MAX_EXPONENT:g}", text,
@@ -150,9 +155,15 @@ def compile_expression(
     code = compile(tree, f"<{name}>", "eval")
     namespace = {"__builtins__": {}, **_FUNCTIONS, **_CONSTANTS}
 
-    def function(t: NDArray[np.float64]) -> NDArray[np.float64]:
-        value = eval(code, namespace, {variable: t})  # noqa: S307 - the AST is whitelisted
-        return np.broadcast_to(np.asarray(value, dtype=float), np.shape(t))
+    if len(variables) == 1:
+        def function(t: NDArray[np.float64]) -> NDArray[np.float64]:
+            value = eval(code, namespace, {variables[0]: t})  # noqa: S307 - the AST is whitelisted
+            return np.broadcast_to(np.asarray(value, dtype=float), np.shape(t))
+    else:
+        def function(*values: NDArray[np.float64]) -> NDArray[np.float64]:  # type: ignore[misc]
+            value = eval(code, namespace,  # noqa: S307 - the AST is whitelisted
+                         dict(zip(variables, values, strict=True)))
+            return np.broadcast_to(np.asarray(value, dtype=float), np.broadcast(*values).shape)
 
-    function.__doc__ = f"{variable} -> {text}"
+    function.__doc__ = f"{', '.join(variables)} -> {text}"
     return function
