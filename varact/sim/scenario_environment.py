@@ -155,8 +155,9 @@ def _expression_current(table: Table) -> CallableCurrent:
     scalar = np.float64
 
     def velocity(t: float, x: float, y: float) -> tuple[float, float]:
-        return float(fx(scalar(t), scalar(x), scalar(y))), float(fy(scalar(t), scalar(x),
-                                                                    scalar(y)))
+        with np.errstate(all="ignore"):  # a non-finite value is refused by CallableCurrent
+            return (float(fx(scalar(t), scalar(x), scalar(y))),
+                    float(fy(scalar(t), scalar(x), scalar(y))))
 
     velocity.__name__ = f"({table.data['vx']}, {table.data['vy']})"
     current = CallableCurrent(velocity)
