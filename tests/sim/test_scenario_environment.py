@@ -228,3 +228,22 @@ def test_a_swept_environment_on_a_scenario_without_one_creates_the_tables():
     current = parse_scenario(data, "swept").vehicle.current
     assert isinstance(current, ConstantCurrent)
     np.testing.assert_array_equal(current.velocity(0.0, np.zeros(2)), [0.0, 0.25])
+
+
+def test_the_schemas_commented_environment_block_loads_when_uncommented():
+    """examples/schema.toml documents every [environment] key; uncommented, it is valid."""
+    from importlib import resources
+
+    text = (resources.files("varact") / "scenarios" / "schema.toml").read_text("utf-8")
+    lines, inside = [], False
+    for line in text.splitlines():
+        inside = (inside or line.startswith("# [environment]")) and not line.startswith("[path]")
+        if inside and (line.startswith("# [") or line[2:3].isalpha()):
+            line = line[2:]
+        lines.append(line)
+    uncommented = "\n".join(lines).replace('preset = "crab3"', 'preset = "twin_propeller"')
+    uncommented = uncommented.replace("f_max = 2.0", "rate_limit = 200.0")
+    environment = parse_scenario_text(uncommented, "schema.toml").environment
+    keys = {"current", "disturbance", "state_noise"}
+    assert all(getattr(environment, key) is not None for key in keys)
+    assert environment.feedforward == "none"
