@@ -247,3 +247,42 @@ def test_the_schemas_commented_environment_block_loads_when_uncommented():
     keys = {"current", "disturbance", "state_noise"}
     assert all(getattr(environment, key) is not None for key in keys)
     assert environment.feedforward == "none"
+
+
+def test_feedforward_estimate_builds_a_fresh_observer_per_run(monkeypatch):
+    """The hook for the current observer, with a stand-in module (the estimator is not here)."""
+    import sys
+    import types
+
+    class CurrentObserver:
+        def __init__(self, gain: float = 1.0):
+            if gain <= 0:
+                from varact.errors import ValidationError
+                raise ValidationError("gain", "a gain > 0", gain)
+            self.gain = gain
+
+    module = types.ModuleType("varact.control.current_observer")
+    module.CurrentObserver = CurrentObserver
+    monkeypatch.setitem(sys.modules, "varact.control.current_observer", module)
+    text = ('[environment]\nfeedforward = "estimate"\n[environment.current]\n'
+            "velocity = [0.0, 0.3]\n[environment.estimator]\ngain = 2.5\n")
+    scenario = _load(text)
+    assert scenario.controller_model is None  # the still-water model, corrected by the estimate
+    first = scenario.environment.controller_options()["current_observer"]
+    second = scenario.environment.controller_options()["current_observer"]
+    assert isinstance(first, CurrentObserver) and first.gain == 2.5 and first is not second
+    for bad, found in (("gain = -1.0", "gain > 0"), ("gian = 1.0", "gian")):
+        with pytest.raises(ScenarioError, match=rf"environment\.estimator\.g\w+: .*{found}"):
+            _load(text.replace("gain = 2.5", bad))
+
+
+def test_an_expression_current_that_is_constant_runs_as_the_constant_current():
+    """Two routes to one current (finite-difference rate of a constant field: exactly 0)."""
+    runs = []
+    for current in ('velocity = [0.0, 0.3]', 'type = "expression"\nvx = "0.0"\nvy = "0.3"'):
+        text = BASE.replace("duration = 2.0", "duration = 5.0")
+        scenario = parse_scenario_text(text + CURRENT + current + "\n", "e.toml")
+        runs.append(scenario.run("qp").timeseries)
+    np.testing.assert_array_equal(runs[0][["x", "y", "theta_m", "u", "v", "r"]].to_numpy(),
+                                  runs[1][["x", "y", "theta_m", "u", "v", "r"]].to_numpy())
+    assert np.abs(runs[0]["y"]).max() > 1e-2  # the current did push the boat

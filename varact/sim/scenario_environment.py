@@ -20,8 +20,8 @@ Every error names its key path (e.g. ``environment.current.speed``).
 
 from __future__ import annotations
 
+import inspect
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -125,6 +125,30 @@ def current_observer_class() -> type:
             "estimator: varact.control.current_observer is missing)", "estimate",
             "Use feedforward = \"known\" for a known current, or \"none\".") from None
     return CurrentObserver
+
+
+def _check_observer_options(observer: type, options: dict[str, Any], table: Table) -> None:
+    """Build the observer once from ``options``; a bad option is an error at its key."""
+    try:
+        parameters = inspect.signature(observer).parameters.values()
+    except (TypeError, ValueError):  # pragma: no cover - a class without a signature
+        parameters = []
+    known = {p.name for p in parameters if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+    if not parameters or any(p.kind is p.VAR_KEYWORD for p in parameters):
+        known |= set(options)  # the constructor itself says which options it takes
+    for key in options:
+        if key not in known:
+            table.error(key, "an option of the current observer: " + ", ".join(sorted(known)),
+                        Described(f"unknown option {key!r}"))
+    try:
+        observer(**options)
+    except ValidationError as error:
+        name = error.name.split(".")[-1] if error.name else ""
+        table.error(name if name in options else next(iter(options), "<options>"),
+                    error.expected, error.found, error.hint)
+    except TypeError as error:
+        table.error(next(iter(options), "<options>"), "options of the current observer",
+                    Described(str(error)))
 
 
 def _rows(table: Table, key: str, width: int, default: Any = None) -> np.ndarray | None:
@@ -267,12 +291,7 @@ def build_environment(table: Table, dynamics: Dynamics) -> Environment:
     elif feedforward == "estimate":
         with table.building():
             observer = current_observer_class()
-        try:
-            observer(**options)
-        except (TypeError, ValidationError) as error:
-            key = next(iter(options), "<options>")
-            raise_at: Callable[..., None] = Table(options, table.file,
-                                                  table.key_path("estimator")).error
-            raise_at(key, "options of the current observer", str(error))
+        _check_observer_options(observer, options, Table(options, table.file,
+                                                          table.key_path("estimator")))
     table.finish()
     return Environment(current, disturbance, noise, feedforward, options)
