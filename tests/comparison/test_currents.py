@@ -15,11 +15,11 @@ from varact.sim.library import load_library
 
 #: feed-forward scenario -> its still-water-model twin
 TWINS = {
-    "twin-propeller-current-line-feedforward": "twin-propeller-current-line-still-model",
-    "twin-propeller-current-circle-feedforward": "twin-propeller-current-circle-still-model",
+    "twin-current-line-known": "twin-current-line-still",
+    "twin-current-circle-known": "twin-current-circle-still",
 }
-CURRENT_SCENARIOS = [*TWINS, *TWINS.values(), "twin-propeller-current-loss",
-                     "twin-propeller-waves-noise"]
+CURRENT_SCENARIOS = [*TWINS, *TWINS.values(), "twin-current-loss",
+                     "twin-waves-noise"]
 ALLOCATORS = allocation.available()
 
 
@@ -60,8 +60,8 @@ def test_the_feed_forward_removes_the_still_water_models_offset(library_run, fed
     assert corrected < 1e-3 * plain
 
 
-@pytest.mark.parametrize("name", ["twin-propeller-current-line-still-model",
-                                  "twin-propeller-current-line-feedforward"])
+@pytest.mark.parametrize("name", ["twin-current-line-still",
+                                  "twin-current-line-known"])
 def test_on_the_line_the_hull_settles_along_the_water_it_crosses(library_run, name):
     """Independent check of the steady state in a current (either model).
 
