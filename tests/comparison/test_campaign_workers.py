@@ -13,6 +13,7 @@ import time
 import pytest
 
 from varact.sim.campaign import TIMING_METRICS, parallel_map, run_library
+from varact.sim.library import library_scenarios
 
 SPECS = (["crab3-step-loss", "twin-propeller-cprime", "crab3-face-point", "crab3-ramp-loss"],
          ["qp", "pinv-zeta"])
@@ -103,4 +104,4 @@ def test_compare_all_with_a_killed_worker_reports_instead_of_a_traceback(tmp_pat
     assert process.returncode in (0, 1), stderr[-3000:]
     assert "was started 2 times" in stdout
     summary = (out / "summary.csv").read_text().splitlines()
-    assert len(summary) == 1 + 11  # header + one row per library scenario
+    assert len(summary) == 1 + len(library_scenarios())  # header + one row per scenario

@@ -118,7 +118,7 @@ def current_observer_class() -> type:
         Naming ``environment.feedforward`` when this varact has no current observer.
     """
     try:
-        from varact.control.current_observer import CurrentObserver  # type: ignore[import-not-found]
+        from varact.control.current_observer import CurrentObserver
     except ImportError:
         raise ValidationError(
             "environment.feedforward", "'none' or 'known' (this varact has no current "
