@@ -286,3 +286,17 @@ def test_an_expression_current_that_is_constant_runs_as_the_constant_current():
     np.testing.assert_array_equal(runs[0][["x", "y", "theta_m", "u", "v", "r"]].to_numpy(),
                                   runs[1][["x", "y", "theta_m", "u", "v", "r"]].to_numpy())
     assert np.abs(runs[0]["y"]).max() > 1e-2  # the current did push the boat
+
+
+def test_a_run_in_an_expression_current_travels_between_processes():
+    """Campaign workers send results (with their vehicle) back by pickling."""
+    import pickle
+
+    scenario = _load(CURRENT + 'type = "expression"\nvx = "0.1 * cos(0.2 * t)"\n'
+                     'vy = "0.3 + 0.001 * x"\n')
+    copy = pickle.loads(pickle.dumps(scenario.run("qp", duration=1.0)))
+    position = np.array([3.0, 1.0])
+    np.testing.assert_array_equal(copy.vehicle.current.velocity(2.0, position),
+                                  scenario.vehicle.current.velocity(2.0, position))
+    np.testing.assert_allclose(copy.vehicle.current.velocity(2.0, position),
+                               [0.1 * math.cos(0.4), 0.303], rtol=1e-15)

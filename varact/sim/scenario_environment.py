@@ -43,7 +43,7 @@ from varact.plant.dynamics import Dynamics
 from varact.sim.schema import MAX_MAGNITUDE, Table
 
 __all__ = ["CURRENT_TYPES", "DISTURBANCE_TYPES", "FEEDFORWARD", "MAX_COMPONENTS",
-           "Environment", "build_environment"]
+           "Environment", "ExpressionVelocity", "build_environment"]
 
 #: what the controller knows of the current (``environment.feedforward``)
 FEEDFORWARD = ("none", "known", "estimate")
@@ -169,27 +169,49 @@ def _rows(table: Table, key: str, width: int, default: Any = None) -> np.ndarray
     return np.array(rows, dtype=float)
 
 
-def _expression_current(table: Table) -> CallableCurrent:
-    functions = []
-    for key in ("vx", "vy"):
-        text = table.string(key)
-        with table.building():
-            functions.append(compile_expression(key, text, CURRENT_VARIABLES))
-    fx, fy = functions
-    scalar = np.float64
+class ExpressionVelocity:
+    """``(t, x, y) -> (V_x, V_y)`` [m/s] from two safe numpy expressions of ``t, x, y``.
 
-    def velocity(t: float, x: float, y: float) -> tuple[float, float]:
+    Picklable (it is rebuilt from its texts), so a run's vehicle can travel between processes.
+
+    Parameters
+    ----------
+    vx, vy
+        The expressions (see :func:`varact.guidance.paths._expression.compile_expression`).
+    """
+
+    def __init__(self, vx: str, vy: str):
+        self.texts = (vx, vy)
+        self._functions = tuple(compile_expression(key, text, CURRENT_VARIABLES)
+                                for key, text in zip(("vx", "vy"), self.texts, strict=True))
+        self.__name__ = f"({vx}, {vy})"
+
+    def __call__(self, t: float, x: float, y: float) -> tuple[float, float]:
+        """Return ``(V_x, V_y)`` [m/s] at time ``t`` [s] and position ``(x, y)`` [m]."""
+        fx, fy = self._functions
+        values = np.float64(t), np.float64(x), np.float64(y)
         with np.errstate(all="ignore"):  # a non-finite value is refused by CallableCurrent
-            return (float(fx(scalar(t), scalar(x), scalar(y))),
-                    float(fy(scalar(t), scalar(x), scalar(y))))
+            return float(fx(*values)), float(fy(*values))
 
-    velocity.__name__ = f"({table.data['vx']}, {table.data['vy']})"
-    current = CallableCurrent(velocity)
+    def __getstate__(self) -> dict[str, Any]:
+        return {"texts": self.texts}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(*state["texts"])  # type: ignore[misc]
+
+
+def _expression_current(table: Table) -> CallableCurrent:
+    texts = []
+    for key in ("vx", "vy"):
+        texts.append(table.string(key))
+        with table.building():  # an error names environment.current.vx or .vy
+            compile_expression(key, texts[-1], CURRENT_VARIABLES)
+    current = CallableCurrent(ExpressionVelocity(*texts))
     try:  # evaluated once at the origin: a field that is not finite there is refused now
         current.velocity(0.0, np.zeros(2))
     except ValidationError:
         table.error("vx", "expressions that are finite at t = 0, x = y = 0",
-                    f"({table.data['vx']}, {table.data['vy']})")
+                    f"({texts[0]}, {texts[1]})")
     return current
 
 
