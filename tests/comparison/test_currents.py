@@ -85,3 +85,18 @@ def test_on_the_line_the_hull_settles_along_the_water_it_crosses(library_run, na
     assert np.abs(ground_y).max() < 1e-4  # steady: along the line
     thrust = result.thrusts()[-100:]
     np.testing.assert_allclose(thrust[:, 0], thrust[:, 1], atol=1e-4 * np.abs(thrust).max())
+
+
+def test_waves_move_the_boat_and_the_controller_reads_the_noisy_state(library_run):
+    """On the line along x the controller's cross-track error is its measured y."""
+    scenario = load_library("twin-waves-noise")
+    result = library_run("twin-waves-noise", "qp")
+    frame = result.timeseries
+    noise = scenario.vehicle.state_noise
+    measured_y = frame["y"].to_numpy() + np.array([noise.sample(t)[1] for t in frame["t"]])
+    np.testing.assert_allclose(np.abs(frame["y1"]), np.abs(measured_y), atol=1e-12)
+    calm = library_run("twin-current-line-known", "qp").timeseries
+    late, calm_late = frame["t"] >= 20.0, calm["t"] >= 20.0
+    assert np.abs(calm["y"][calm_late]).max() < 1e-6  # the same boat without waves or noise
+    assert np.abs(frame["y"][late]).max() > 1e-3  # the waves push it about ...
+    assert np.abs(frame["y"][late]).max() < 0.1  # ... and the path is held
