@@ -18,7 +18,12 @@ TWINS = {
     "twin-current-line-known": "twin-current-line-still",
     "twin-current-circle-known": "twin-current-circle-still",
 }
-CURRENT_SCENARIOS = [*TWINS, *TWINS.values(), "twin-current-loss",
+#: scenario estimating the current (CurrentObserver) -> its still-water-model twin
+ESTIMATED = {
+    "twin-current-line-estimate": "twin-current-line-still",
+    "twin-current-circle-estimate": "twin-current-circle-still",
+}
+CURRENT_SCENARIOS = [*TWINS, *TWINS.values(), *ESTIMATED, "twin-current-loss",
                      "twin-waves-noise"]
 ALLOCATORS = allocation.available()
 
@@ -100,3 +105,27 @@ def test_waves_move_the_boat_and_the_controller_reads_the_noisy_state(library_ru
     assert np.abs(calm["y"][calm_late]).max() < 1e-6  # the same boat without waves or noise
     assert np.abs(frame["y"][late]).max() > 1e-3  # the waves push it about ...
     assert np.abs(frame["y"][late]).max() < 0.1  # ... and the path is held
+
+
+@pytest.mark.parametrize("allocator", ALLOCATORS)
+@pytest.mark.parametrize("estimated", list(ESTIMATED))
+def test_the_estimator_removes_the_still_water_models_offset(library_run, estimated,
+                                                             allocator):
+    """The current unknown to the controller: its estimate removes the offset (issue 17).
+
+    Below 1e-3 m, and at least 1000 times under the still-water twin's offset, measured in the
+    same test.
+    """
+    plain = _tail(library_run(ESTIMATED[estimated], allocator))
+    corrected = _tail(library_run(estimated, allocator))
+    assert plain > 0.2
+    assert corrected < 1e-3
+    assert corrected < 1e-3 * plain
+
+
+def test_an_estimating_scenario_gets_a_fresh_observer_on_the_controllers_model():
+    scenario = load_library("twin-current-line-estimate")
+    first = scenario.environment.controller_options()["current_observer"]
+    second = scenario.environment.controller_options()["current_observer"]
+    assert first is not second  # runs never share an estimate
+    np.testing.assert_array_equal(first.estimate, [0.0, 0.0])
