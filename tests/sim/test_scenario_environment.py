@@ -119,14 +119,6 @@ def test_feedforward_known_gives_the_controller_the_known_current_model():
                                rtol=1e-14)
 
 
-@pytest.mark.skipif(importlib.util.find_spec("varact.control.current_observer") is not None,
-                    reason="the current observer is there")
-def test_feedforward_estimate_without_the_observer_names_the_key():
-    with pytest.raises(ScenarioError, match=r"environment\.feedforward.*current_observer"):
-        _load('[environment]\nfeedforward = "estimate"\n'
-              "[environment.current]\nvelocity = [0.0, 0.3]\n")
-
-
 CURRENT = "[environment.current]\n"
 DISTURBANCE = '[environment.disturbance]\ntype = "sinusoids"\n'
 BAND = '[environment.disturbance]\ntype = "band-limited"\nstd = [1.0, 1.0, 1.0]\n'
@@ -249,31 +241,24 @@ def test_the_schemas_commented_environment_block_loads_when_uncommented():
     assert environment.feedforward == "none"
 
 
-def test_feedforward_estimate_builds_a_fresh_observer_per_run(monkeypatch):
-    """The hook for the current observer, with a stand-in module (the estimator is not here)."""
-    import sys
-    import types
+def test_feedforward_estimate_builds_a_fresh_observer_per_run():
+    """``[environment.estimator]`` are the observer's options, each run gets its own observer."""
+    from varact.control import CurrentObserver
 
-    class CurrentObserver:
-        def __init__(self, gain: float = 1.0):
-            if gain <= 0:
-                from varact.errors import ValidationError
-                raise ValidationError("gain", "a gain > 0", gain)
-            self.gain = gain
-
-    module = types.ModuleType("varact.control.current_observer")
-    module.CurrentObserver = CurrentObserver
-    monkeypatch.setitem(sys.modules, "varact.control.current_observer", module)
     text = ('[environment]\nfeedforward = "estimate"\n[environment.current]\n'
-            "velocity = [0.0, 0.3]\n[environment.estimator]\ngain = 2.5\n")
+            "velocity = [0.0, 0.3]\n[environment.estimator]\ntime_constant = 2.5\n")
     scenario = _load(text)
     assert scenario.controller_model is None  # the still-water model, corrected by the estimate
     first = scenario.environment.controller_options()["current_observer"]
     second = scenario.environment.controller_options()["current_observer"]
-    assert isinstance(first, CurrentObserver) and first.gain == 2.5 and first is not second
-    for bad, found in (("gain = -1.0", "gain > 0"), ("gian = 1.0", "gian")):
-        with pytest.raises(ScenarioError, match=rf"environment\.estimator\.g\w+: .*{found}"):
-            _load(text.replace("gain = 2.5", bad))
+    assert isinstance(first, CurrentObserver) and first is not second
+    assert first.time_constant == 2.5
+    for bad, found in (("time_constant = -1.0", "time_constant"),
+                       ("time_constnt = 1.0", "time_constnt")):
+        with pytest.raises(ScenarioError, match=r"environment\.estimator\.\w+: .*"):
+            _load(text.replace("time_constant = 2.5", bad))
+        with pytest.raises(ScenarioError, match=found):
+            _load(text.replace("time_constant = 2.5", bad))
 
 
 def test_an_expression_current_that_is_constant_runs_as_the_constant_current():

@@ -110,20 +110,9 @@ class Environment:
 
 
 def current_observer_class() -> type:
-    """The current estimator class, ``varact.control.current_observer.CurrentObserver``.
+    """The current estimator class, :class:`varact.control.CurrentObserver`."""
+    from varact.control.current_observer import CurrentObserver
 
-    Raises
-    ------
-    ValidationError
-        Naming ``environment.feedforward`` when this varact has no current observer.
-    """
-    try:
-        from varact.control.current_observer import CurrentObserver
-    except ImportError:
-        raise ValidationError(
-            "environment.feedforward", "'none' or 'known' (this varact has no current "
-            "estimator: varact.control.current_observer is missing)", "estimate",
-            "Use feedforward = \"known\" for a known current, or \"none\".") from None
     return CurrentObserver
 
 
