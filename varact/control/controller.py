@@ -251,7 +251,7 @@ class Controller:
                       ) -> tuple[Array, Array, bytes]:
         """``state``, ``d`` and its key; a ``d`` equal to the last one is not checked again."""
         if not (type(state) is np.ndarray and state.dtype == _FLOAT and state.shape == (6,)
-                and math.isfinite(state.sum())):
+                and math.isfinite(sum(state.tolist()))):
             state = as_finite_array("state", state, (6,))
         if efficiency is None:
             efficiency = self._ones
@@ -295,13 +295,15 @@ class Controller:
             The forces to hold until the next step, and what produced them.
         """
         started = perf_counter()
+        if not (type(t) is float and math.isfinite(t)):
+            t = as_finite_float("t", t)
         state, d, key = self._check_inputs(state, efficiency_estimate)
         A = self._actuation(d, key)
         follower = self.follower
         if follower.s is None:
             follower.reset(state, self._initial_s)
         try:
-            stack = follower.tasks(t, state, A, self.lower, self.upper)
+            stack = follower._step_tasks(t, state, A, self.lower, self.upper)
         except GuidanceError as error:
             return self._guidance_failed(started, str(error))
         guided = perf_counter()
@@ -347,7 +349,10 @@ class Controller:
         finished = stack.finished
         reached = False
         if not finished:
-            reached = follower.advance(state, self.dt, stack.errors.s_dot)
+            s_dot = stack.errors.s_dot
+            if not math.isfinite(s_dot):
+                raise ValidationError("s_dot", "a finite number", s_dot)
+            reached = follower._advance(self.dt, s_dot)
         self._previous = command
         records = self.records
         ended = perf_counter()
@@ -402,9 +407,8 @@ def _stacked_task_values(guidance_tasks, workspace: ProblemWorkspace,
     residual = problem.G @ command - problem.target
     if workspace.order is not None:
         residual = residual[workspace.order]
-    target = np.concatenate([task.target for task in guidance_tasks])
-    return TaskValues(workspace.names, workspace.priorities, workspace.guidance_rows, target,
-                      residual)
+    return TaskValues._of_tasks(workspace.names, workspace.priorities, workspace.guidance_rows,
+                                guidance_tasks, residual)
 
 
 def _task_values(guidance_tasks, allocation_tasks, command: Array) -> TaskValues:

@@ -37,7 +37,8 @@ class TaskValues:
         Guidance targets and ``achieved - target``.
     """
 
-    __slots__ = ("_achieved", "_norms", "names", "priorities", "residuals", "rows", "target")
+    __slots__ = ("_achieved", "_norms", "_target", "_tasks", "names", "priorities", "residuals",
+                 "rows")
 
     def __init__(self, names: tuple[str, ...] = (), priorities: tuple[int, ...] = (),
                  rows: tuple[slice, ...] = (), target: Array = _EMPTY,
@@ -45,10 +46,32 @@ class TaskValues:
         self.names = names
         self.priorities = priorities
         self.rows = rows
-        self.target = target
+        self._target: Array | None = target
+        self._tasks: tuple[Any, ...] = ()
         self.residuals = residuals
         self._achieved: Array | None = None
         self._norms: Array | None = None
+
+    @classmethod
+    def _of_tasks(cls, names: tuple[str, ...], priorities: tuple[int, ...],
+                  rows: tuple[slice, ...], tasks: tuple[Any, ...],
+                  residuals: Array) -> TaskValues:
+        """Values whose ``target`` is stacked from the (immutable) guidance ``tasks`` when read.
+
+        The control step's path: most steps nobody reads the targets.
+        """
+        values = cls(names, priorities, rows, _EMPTY, residuals)
+        values._target = None
+        values._tasks = tasks
+        return values
+
+    @property
+    def target(self) -> Array:
+        """Guidance targets (m,), the tasks' rows stacked in the guidance order."""
+        if self._target is None:
+            self._target = np.concatenate([task.target for task in self._tasks])
+            self._tasks = ()
+        return self._target
 
     def __len__(self) -> int:
         return len(self.names)

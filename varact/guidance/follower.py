@@ -55,6 +55,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_positive
 from varact.errors import LawUnavailableError, ValidationError
+from varact.guidance._state import unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import wrap_angle
 from varact.guidance.law_c import LawC
@@ -166,6 +167,9 @@ class PathFollower:
             if not isinstance(prime, LawCPrime):
                 raise LawUnavailableError(prime)
         self._last_A: NDArray[np.float64] | None = None
+        self._decided_for: NDArray[np.float64] | None = None
+        self._authority_of: LawDecision | None = None
+        self._authority = 0.0
         self._last_reason = ""
         self.thruster_names = None if thruster_names is None else list(thruster_names)
         self._vectoring_options = dict(vectoring_options or {})
@@ -219,6 +223,7 @@ class PathFollower:
         self.events.clear()
         self._mode = None
         self._last_A = None
+        self._decided_for = None
         self.decision = None
         self._hold_heading = None
         return self.s
@@ -306,6 +311,7 @@ class PathFollower:
     def _decide(self, t: float, A: ArrayLike, lower: ArrayLike | None,
                 upper: ArrayLike | None) -> LawDecision:
         """The selector's decision, or the forced law; reused while A does not change."""
+        self._decided_for = None
         matrix = np.asarray(A, dtype=float)
         if self.decision is not None and self._last_A is not None \
                 and matrix.shape == self._last_A.shape and np.array_equal(matrix, self._last_A):
@@ -330,17 +336,53 @@ class PathFollower:
         if self.s is None:
             self.reset(state)
         decision = self._decide(t, A, lower, upper)
+        return self._evaluate(t, state, None, A, lower, upper, decision)
+
+    def _step_tasks(self, t: float, state: NDArray[np.float64], A: NDArray[np.float64],
+                    lower: NDArray[np.float64], upper: NDArray[np.float64]) -> TaskStack:
+        """:meth:`tasks` for a caller that owns ``A`` and never changes it in place.
+
+        The controller's per-step path: ``state`` is a checked float array (6,), ``t`` a
+        finite float, and ``A`` a read-only array the caller replaces (never writes) when the
+        efficiencies change, so the same object means the same matrix and the decision is
+        reused without comparing the entries.
+        """
+        if self.s is None:
+            self.reset(state)
+        decision = self.decision
+        if decision is None or A is not self._decided_for:
+            decision = self._decide(t, A, lower, upper)
+            self._decided_for = A
+        return self._evaluate(t, state, state.tolist(), A, lower, upper, decision)
+
+    def _evaluate(self, t: float, state: ArrayLike, values: list[float] | None, A: ArrayLike,
+                  lower: ArrayLike | None, upper: ArrayLike | None,
+                  decision: LawDecision) -> TaskStack:
+        """Evaluate the law of ``decision`` at ``state`` (the rest of :meth:`tasks`).
+
+        ``values``: the state as six checked floats (and ``t`` a checked float), or None when
+        they still have to be checked.
+        """
         if self.unified and self.law == "auto" and decision.law != "none":
-            lam = self.lateral_authority = self.authority(decision.measures)
+            if decision is self._authority_of:
+                lam = self.lateral_authority = self._authority
+            else:
+                lam = self.lateral_authority = self.authority(decision.measures)
+                self._authority_of, self._authority = decision, lam
             if 1e-3 < lam < 0.999 and decision.measures.get("turn_spread", 0.0) > 1e-9:
                 self._hold_heading = None
                 return self._unified_tasks(t, state, A, lower, upper, decision)
             # at the ends the unified law is exactly one of the laws: the switched path below
         if decision.law == "C":
             self._hold_heading = None
-            with_orientation = decision.orientation and self.law_c.orientation is not None
+            law_c = self.law_c
+            with_orientation = decision.orientation and law_c.orientation is not None
             self._record(t, "C+orientation" if with_orientation else "C", decision.reason)
-            return self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
+            if values is None:
+                t = as_finite_float("t", t)
+                values = unpack_state(state)
+            x, y, theta_m, u, v, r = values
+            return law_c._tasks(t, x, y, theta_m, u, v, r, self.s, decision.orientation)
         if decision.law == "C'":
             self._hold_heading = None
             if self.law != "vectoring":
@@ -461,6 +503,14 @@ class PathFollower:
         if self.s is None:
             self.reset(state)
         self.s, reached = self.target.advance(state, self.s, dt, s_dot)
+        return reached
+
+    def _advance(self, dt: float, s_dot: float) -> bool:
+        """:meth:`advance` for the controller's per-step path.
+
+        ``dt`` > 0 checked, ``s`` set, ``s_dot`` this step's finite target speed.
+        """
+        self.s, reached = self.target._advance(self.s, dt, s_dot)
         return reached
 
     def __repr__(self) -> str:

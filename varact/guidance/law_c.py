@@ -29,11 +29,16 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from varact._validation import as_finite_float, check_nonnegative, check_positive
-from varact.errors import ValidationError
+from varact.errors import GuidanceError, ValidationError
 from varact.guidance._state import unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import target_acceleration, wrap_angle
-from varact.guidance.orientation import OrientationContext, OrientationTarget
+from varact.guidance.orientation import (
+    AlongPath,
+    FixedHeading,
+    OrientationContext,
+    OrientationTarget,
+)
 from varact.guidance.speed import SpeedReference, as_speed_reference
 from varact.guidance.tasks import Task, TaskStack
 from varact.guidance.virtual_target import VirtualTarget
@@ -42,6 +47,12 @@ __all__ = ["LawC"]
 
 _YAW_ROW = np.array([[0.0, 0.0, 1.0]])
 _YAW_ROW.setflags(write=False)
+
+
+def _check_finite(name: str, value: float) -> None:
+    """Refuse a non-finite task target (what :meth:`Task._trusted` checks, on a scalar)."""
+    if not math.isfinite(value):
+        raise GuidanceError(f"task {name!r}: non-finite target {np.array([value])}")
 
 
 class LawC:
@@ -127,7 +138,12 @@ class LawC:
         """
         t = as_finite_float("t", t)
         x, y, theta_m, u, v, r = unpack_state(state)
-        errors = self.target.errors(state, s)
+        return self._tasks(t, x, y, theta_m, u, v, r, s, orientation)
+
+    def _tasks(self, t: float, x: float, y: float, theta_m: float, u: float, v: float,
+               r: float, s: float, orientation: bool = True) -> TaskStack:
+        """:meth:`tasks` from a checked time and state (floats): the per-step path."""
+        errors = self.target._errors(x, y, theta_m, u, v, s)
         nu = errors.nu
         delta, delta_dot, _ = self.approach.rates(errors.y1, errors.y1_dot)
         if nu < self.min_speed or nu == 0.0:
@@ -141,39 +157,56 @@ class LawC:
         psi_dot_d = delta_dot + self.k_psi * wrap_angle(delta - psi)
         theta_c_dot = errors.kappa * errors.s_dot
         beta_dot_d = psi_dot_d - r + theta_c_dot
+        course_target = nu * beta_dot_d
+        _check_finite("speed", nu_dot_d)
+        _check_finite("course", course_target)
         cb = math.cos(beta)
         sb = math.sin(beta)
         w_speed, w_course, w_orient = self.weights
-        tasks = [
-            Task._trusted("speed", np.array([[cb, sb, 0.0]]), np.array([nu_dot_d]), 1, w_speed),
-            Task._trusted("course", np.array([[-sb, cb, 0.0]]), np.array([nu * beta_dot_d]), 1,
-                          w_course),
-        ]
+        make = Task._unchecked
+        speed_task = make("speed", np.array([[cb, sb, 0.0]]), np.array([nu_dot_d]), 1, w_speed)
+        course_task = make("course", np.array([[-sb, cb, 0.0]]), np.array([course_target]), 1,
+                           w_course)
         info: dict[str, float] = {
             "delta": delta, "delta_dot": delta_dot, "nu_ref": nu_ref,
             "nu_dot_d": nu_dot_d, "beta_dot_d": beta_dot_d, "psi_dot_d": psi_dot_d,
         }
-        if orientation and self.orientation is not None:
-            s_ddot = 0.0 if errors.at_end else target_acceleration(
-                nu, nu_dot_d, psi, psi_dot_d, errors.s1_dot, self.target.k_s)
-            theta_c_ddot = errors.dkappa * errors.s_dot ** 2 + errors.kappa * s_ddot
-            course = theta_m + beta
-            course_rate = r + beta_dot_d
-            cc, sc = math.cos(course), math.sin(course)
-            context = OrientationContext(
-                t, x, y, theta_m, r,
-                nu * cc, nu * sc,
-                nu_dot_d * cc - nu * course_rate * sc, nu_dot_d * sc + nu * course_rate * cc,
-                errors.theta_c, theta_c_dot, theta_c_ddot,
-            )
-            theta_d, theta_d_dot, theta_d_ddot = self.orientation.reference(context)
+        target = self.orientation
+        if orientation and target is not None:
+            kind = type(target)
+            if kind is FixedHeading:  # (heading, 0, 0): no context needed
+                theta_d, theta_d_dot, theta_d_ddot = target.heading, 0.0, 0.0
+            else:
+                s_ddot = 0.0 if errors.at_end else target_acceleration(
+                    nu, nu_dot_d, psi, psi_dot_d, errors.s1_dot, self.target.k_s)
+                theta_c_ddot = errors.dkappa * errors.s_dot ** 2 + errors.kappa * s_ddot
+                if kind is AlongPath:  # the path heading (plus offset) and its rates
+                    theta_d = errors.theta_c + target.offset
+                    theta_d_dot, theta_d_ddot = theta_c_dot, theta_c_ddot
+                else:
+                    course = theta_m + beta
+                    course_rate = r + beta_dot_d
+                    cc, sc = math.cos(course), math.sin(course)
+                    context = OrientationContext(
+                        t, x, y, theta_m, r,
+                        nu * cc, nu * sc,
+                        nu_dot_d * cc - nu * course_rate * sc,
+                        nu_dot_d * sc + nu * course_rate * cc,
+                        errors.theta_c, theta_c_dot, theta_c_ddot,
+                    )
+                    theta_d, theta_d_dot, theta_d_ddot = target.reference(context)
             r_dot_d = (theta_d_ddot + self.k1 * (theta_d_dot - r)
                        + self.k0 * wrap_angle(theta_d - theta_m))
-            tasks.append(Task._trusted("orientation", _YAW_ROW, np.array([r_dot_d]), 2, w_orient))
+            _check_finite("orientation", r_dot_d)
+            tasks: tuple[Task, ...] = (
+                speed_task, course_task,
+                make("orientation", _YAW_ROW, np.array([r_dot_d]), 2, w_orient))
             info["theta_d"] = theta_d
             info["r_dot_d"] = r_dot_d
+        else:
+            tasks = (speed_task, course_task)
         finished = errors.at_end and self.target.end == "stop"
-        return TaskStack(tuple(tasks), self.name, errors, finished, info)
+        return TaskStack._unchecked(tasks, self.name, errors, finished, info)
 
     def __repr__(self) -> str:
         return (f"LawC({self.target!r}, speed={self.speed!r}, k_nu={self.k_nu:g}, "

@@ -91,12 +91,18 @@ class Task:
         """
         if not all(math.isfinite(value) for value in target.tolist()):
             raise GuidanceError(f"task {name!r}: non-finite target {target}")
+        return cls._unchecked(name, S, target, priority, weight)
+
+    @classmethod
+    def _unchecked(cls, name: str, S: NDArray[np.float64], target: NDArray[np.float64],
+                   priority: int, weight: float) -> Task:
+        """Build a task without any check: the caller has checked that ``target`` is finite.
+
+        For the laws' per-step path (the fields are set directly, as the frozen dataclass's
+        own constructor would).
+        """
         task = object.__new__(cls)
-        object.__setattr__(task, "name", name)
-        object.__setattr__(task, "S", S)
-        object.__setattr__(task, "target", target)
-        object.__setattr__(task, "priority", priority)
-        object.__setattr__(task, "weight", weight)
+        task.__dict__.update(name=name, S=S, target=target, priority=priority, weight=weight)
         return task
 
     @property
@@ -134,6 +140,14 @@ class TaskStack:
     errors: PathErrors | None = None
     finished: bool = False
     info: Mapping[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def _unchecked(cls, tasks: tuple[Task, ...], law: str, errors: PathErrors | None,
+                   finished: bool, info: Mapping[str, Any]) -> TaskStack:
+        """Build a stack from the laws' own values, as the constructor would (per-step path)."""
+        stack = object.__new__(cls)
+        stack.__dict__.update(tasks=tasks, law=law, errors=errors, finished=finished, info=info)
+        return stack
 
     def __iter__(self) -> Iterator[Task]:
         return iter(self.tasks)

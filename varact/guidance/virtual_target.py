@@ -11,25 +11,28 @@ the current errors.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from numpy.typing import ArrayLike
 
 from varact._validation import as_finite_float, check_positive
 from varact.errors import PathEndReached, ValidationError
 from varact.guidance._state import unpack_state
-from varact.guidance.frenet import course_error, error_rates, frenet_errors, target_rate
 from varact.guidance.paths.base import Path
 
 __all__ = ["END_BEHAVIOURS", "PathErrors", "VirtualTarget"]
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
 
 #: what happens when the target reaches the end of an open path
 END_BEHAVIOURS = ("stop", "hold", "error")
 
 
-@dataclass(frozen=True, slots=True)
-class PathErrors:
+class PathErrors(NamedTuple):
     """Path-following errors at one instant (SI units, angles in rad).
+
+    An immutable record (a named tuple: built at every control step, so it is cheap to make).
 
     Attributes
     ----------
@@ -111,24 +114,43 @@ class VirtualTarget:
     def errors(self, state: ArrayLike, s: float) -> PathErrors:
         """Return the errors of ``state`` ``[x, y, theta_m, u, v, r]`` for the target at ``s``."""
         x, y, theta_m, u, v, _ = unpack_state(state)
+        return self._errors(x, y, theta_m, u, v, s)
+
+    def _errors(self, x: float, y: float, theta_m: float, u: float, v: float,
+                s: float) -> PathErrors:
+        """:meth:`errors` from an already checked state (floats): the per-step path.
+
+        The arithmetic of :mod:`varact.guidance.frenet`, written out (same operations, same
+        order, so the same floating-point results).
+        """
         if not math.isfinite(s):
             raise ValidationError("s", "a finite arc length [m]", s)
-        point = self.path.evaluate(s)
-        s1, y1 = frenet_errors(x, y, point.x, point.y, point.heading)
+        path = self.path
+        point_s, x_path, y_path, theta_c, kappa, dkappa = path.evaluate(s)
+        # frenet_errors
+        dx = x - x_path
+        dy = y - y_path
+        c = math.cos(theta_c)
+        sn = math.sin(theta_c)
+        s1 = c * dx + sn * dy
+        y1 = -sn * dx + c * dy
         nu = math.hypot(u, v)
         beta = math.atan2(v, u) if nu > 0.0 else 0.0
-        psi = course_error(theta_m, beta, point.heading)
-        s_dot = target_rate(nu, psi, s1, self.k_s)
+        # course_error (wrap_angle of theta_m + beta - theta_c)
+        psi = _PI - (_PI - (theta_m + beta - theta_c)) % _TWO_PI
+        cos_psi = math.cos(psi)
+        s_dot = nu * cos_psi + self.k_s * s1  # target_rate
         at_end = False
-        if not self.path.closed:
-            length = self.path.length
-            if (point.s >= length and s_dot > 0.0) or (point.s <= 0.0 and s_dot < 0.0):
+        if not path.closed:
+            length = path.length
+            if (point_s >= length and s_dot > 0.0) or (point_s <= 0.0 and s_dot < 0.0):
                 s_dot = 0.0
-                at_end = point.s >= length
-        s1_dot, y1_dot = error_rates(nu, psi, s1, y1, point.curvature, s_dot)
-        return PathErrors(point.s, point.x, point.y, point.heading, point.curvature,
-                          point.curvature_rate, s1, y1, nu, beta, psi, s_dot, s1_dot, y1_dot,
-                          at_end)
+                at_end = point_s >= length
+        # error_rates (eq. 8)
+        s1_dot = nu * cos_psi - s_dot * (1.0 - kappa * y1)
+        y1_dot = nu * math.sin(psi) - kappa * s_dot * s1
+        return PathErrors(point_s, x_path, y_path, theta_c, kappa, dkappa, s1, y1, nu, beta,
+                          psi, s_dot, s1_dot, y1_dot, at_end)
 
     def rate(self, state: ArrayLike, s: float) -> float:
         """Return the target speed ``s_dot`` [m/s] (clamped at the ends of an open path)."""
@@ -155,7 +177,11 @@ class VirtualTarget:
         step = check_positive("dt", dt)
         s = as_finite_float("s", s)
         rate = self.rate(state, s) if s_dot is None else as_finite_float("s_dot", s_dot)
-        new = s + rate * step
+        return self._advance(s, step, rate)
+
+    def _advance(self, s: float, dt: float, s_dot: float) -> tuple[float, bool]:
+        """:meth:`advance` with checked ``s``, ``dt`` and ``s_dot`` (the per-step path)."""
+        new = s + s_dot * dt
         if self.path.closed:
             return new, False
         length = self.path.length
