@@ -385,11 +385,14 @@ class PathFollower:
             return law_c._tasks(t, x, y, theta_m, u, v, r, self.s, decision.orientation)
         if decision.law == "C'":
             self._hold_heading = None
+            if values is None:
+                t = as_finite_float("t", t)
+                values = unpack_state(state)
             if self.law != "vectoring":
                 law = self._law_c_prime(decision.forward_axis)
                 if isinstance(law, LawCPrime):
                     try:
-                        stack = law.tasks(t, state, self.s, A)
+                        stack = law._tasks(t, values, self.s, A)
                     except LawUnavailableError as error:
                         why = str(error)
                     else:
@@ -404,7 +407,7 @@ class PathFollower:
                 reason = decision.reason
             vectoring = self._law_vectoring(decision.forward_axis)
             self._record(t, "vectoring", reason)
-            return vectoring.tasks(t, state, self.s, A)
+            return vectoring._tasks(t, values, self.s, A)
         self._record(t, "none", decision.reason)
         return self.safe_stop(t, state, A, decision.reason)
 

@@ -50,15 +50,17 @@ multiply these.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_positive
-from varact.errors import LawUnavailableError, ValidationError
+from varact.errors import GuidanceError, LawUnavailableError, ValidationError
 from varact.guidance._state import unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
+from varact.guidance.law_c import _check_finite
 from varact.guidance.speed import SpeedReference, as_speed_reference
 from varact.guidance.tasks import Task, TaskStack, no_lateral_force_task
 from varact.guidance.virtual_target import VirtualTarget
@@ -115,6 +117,8 @@ class ForwardTurnModel:
                 "law C' is unavailable for this model: the lateral inertia w^T M is parallel "
                 "to the forward axis, so the lateral acceleration is not determined")
         self.E_inv = np.linalg.inv(E)
+        self._E_inv = self.E_inv.tolist()
+        self._wx, self._wy = -s, c
         self._uv_from_task = self.E_inv[:2, :].copy()
 
     def accelerations(self, state: ArrayLike, forward_acceleration: float,
@@ -128,19 +132,39 @@ class ForwardTurnModel:
             ``nu_dot = nu_dot_0 + nu_dot_1 r_dot`` (3,) and
             ``(u_dd, v_dd) = uv_dd_0 + uv_dd_1 r_dot`` (2,).
         """
-        bias = np.asarray(self.dynamics.bias(state), dtype=float)
-        jacobian = np.asarray(self.dynamics.bias_jacobian(state), dtype=float)
+        state = np.asarray(state, dtype=float)
+        bias = self.dynamics.bias(state).tolist()
+        u_dot, v_dot, r_dot_0, uv_dd_0, uv_dd_1 = self._affine(
+            state, bias, forward_acceleration, forward_jerk)
         E_inv = self.E_inv
-        nu_dot_0 = E_inv @ np.array([forward_acceleration, 0.0, -float(self.w @ bias)])
-        nu_dot_1 = E_inv[:, 1]
-        lateral_jacobian = self.w @ jacobian
-        lateral_rate = float(lateral_jacobian @ nu_dot_0)
+        return (np.array([u_dot, v_dot, r_dot_0]), E_inv[:, 1].copy(), np.array(uv_dd_0),
+                np.array(uv_dd_1))
+
+    def _affine(self, state: NDArray[np.float64], bias: list[float],
+                forward_acceleration: float, forward_jerk: float
+                ) -> tuple[float, float, float, tuple[float, float], tuple[float, float]]:
+        """:meth:`accelerations` in floats, with the bias ``n(state)`` already evaluated.
+
+        Returns ``u_dot, v_dot, r_dot`` at ``r_dot = 0`` (the first two do not depend on it),
+        ``(u_dd, v_dd)`` at ``r_dot = 0`` and their slopes in ``r_dot``.
+        """
+        (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = self._E_inv
+        wx, wy = self._wx, self._wy
+        lateral_bias = -(wx * bias[0] + wy * bias[1])
+        nu0 = e00 * forward_acceleration + e02 * lateral_bias
+        nu1 = e10 * forward_acceleration + e12 * lateral_bias
+        nu2 = e20 * forward_acceleration + e22 * lateral_bias
+        (j00, j01, j02), (j10, j11, j12), _ = self.dynamics.bias_jacobian(state).tolist()
+        l0, l1, l2 = wx * j00 + wy * j10, wx * j01 + wy * j11, wx * j02 + wy * j12
+        lateral_rate = l0 * nu0 + l1 * nu1 + l2 * nu2
         heading = getattr(self.dynamics, "bias_heading_derivative", None)
         if heading is not None:  # a bias that turns with the heading (a known current)
-            lateral_rate += float(self.w @ heading(state)) * float(state[5])
-        uv_dd_0 = self._uv_from_task @ np.array([forward_jerk, 0.0, -lateral_rate])
-        uv_dd_1 = self._uv_from_task[:, 2] * -float(lateral_jacobian @ nu_dot_1)
-        return nu_dot_0, nu_dot_1, uv_dd_0, uv_dd_1
+            turned = heading(state)
+            lateral_rate += float(wx * turned[0] + wy * turned[1]) * float(state[5])
+        slope = -(l0 * e01 + l1 * e11 + l2 * e21)
+        uv_dd_0 = (e00 * forward_jerk - e02 * lateral_rate,
+                   e10 * forward_jerk - e12 * lateral_rate)
+        return nu0, nu1, nu2, uv_dd_0, (e02 * slope, e12 * slope)
 
     def factor(self, state: ArrayLike, forward_acceleration: float = 0.0) -> float:
         """The coefficient ``1 + d beta_dd / d r_dot`` of the C' equation at ``state``."""
@@ -249,6 +273,13 @@ class LawCPrime:
         self.dynamics = dynamics
         self.model = ForwardTurnModel(dynamics, forward_axis)
         self._check_preferential_direction()
+        alpha = self.model.alpha
+        self._ca, self._sa = math.cos(alpha), math.sin(alpha)
+        self._speed_row = np.array([[self._ca, self._sa, 0.0]])
+        self._speed_row.setflags(write=False)
+        self._lateral_size = float(np.linalg.norm(self.model.lateral_inertia))
+        self._lateral_key: tuple[Any, bytes] | None = None
+        self._lateral_S: NDArray[np.float64] | None = None
 
     @property
     def forward_axis(self) -> float:
@@ -321,10 +352,15 @@ class LawCPrime:
             If the factor falls below ``factor_tolerance`` at this state.
         """
         t = as_finite_float("t", t)
-        x, y, theta_m, u, v, r = unpack_state(state)
-        errors = self.target.errors(state, s)
+        return self._tasks(t, unpack_state(state), s, A)
+
+    def _tasks(self, t: float, values: tuple[float, ...] | list[float], s: float,
+               A: ArrayLike | None) -> TaskStack:
+        """:meth:`tasks` from a checked time and state (six floats): the per-step path."""
+        x, y, theta_m, u, v, r = values
+        errors = self.target._errors(x, y, theta_m, u, v, s)
         alpha = self.model.alpha
-        ca, sa = math.cos(alpha), math.sin(alpha)
+        ca, sa = self._ca, self._sa
         u_ref, u_ref_dot, u_ref_ddot = self.speed(t)
         u_rho = ca * u + sa * v
         forward = u_ref_dot + self.k_u * (u_ref - u_rho)
@@ -332,24 +368,27 @@ class LawCPrime:
         nu = errors.nu
         delta, delta_dot, _ = self.approach.rates(errors.y1, errors.y1_dot)
         w_speed, w_course = self._row_weights
+        state_array = np.array(values, dtype=float)
+        bias = None
         head: tuple[Task, ...] = ()
-        if A is not None:
-            lateral = self.lateral_task((x, y, theta_m, u, v, r), A)
-            if lateral is not None:
-                head = (lateral,)
-        speed_task = Task._trusted("speed", np.array([[ca, sa, 0.0]]), np.array([forward]), 1,
-                                   w_speed)
+        if A is not None and self._lateral_row(A) is not None:
+            bias = self.dynamics.bias(state_array).tolist()
+            head = (self._lateral_from_bias(bias),)
+        _check_finite("speed", forward)
+        speed_task = Task._unchecked("speed", self._speed_row, np.array([forward]), 1, w_speed)
         finished = errors.at_end and self.target.end == "stop"
         if nu < self.min_speed:
             heading_d = errors.theta_c + delta - alpha
             r_dot = -self.k1 * r + self.k0 * wrap_angle(heading_d - theta_m)
-            course = Task._trusted("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
-            return TaskStack((*head, speed_task, course), self.name, errors, finished,
-                             {"delta": delta, "delta_dot": delta_dot, "low_speed": True})
-        state_array = np.array([x, y, theta_m, u, v, r])
-        nu_dot_0, nu_dot_1, uv_dd_0, uv_dd_1 = self.model.accelerations(
-            state_array, forward, forward_jerk)
-        u_dot, v_dot = float(nu_dot_0[0]), float(nu_dot_0[1])  # independent of r_dot
+            _check_finite("course", r_dot)
+            course = Task._unchecked("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
+            return TaskStack._unchecked((*head, speed_task, course), self.name, errors, finished,
+                                        {"delta": delta, "delta_dot": delta_dot,
+                                         "low_speed": True})
+        if bias is None:
+            bias = self.dynamics.bias(state_array).tolist()
+        u_dot, v_dot, _, uv_dd_0, uv_dd_1 = self.model._affine(
+            state_array, bias, forward, forward_jerk)  # u_dot, v_dot independent of r_dot
         nu2 = nu * nu
         nu_dot = (u * u_dot + v * v_dot) / nu
         beta_dot = (u * v_dot - v * u_dot) / nu2
@@ -381,14 +420,36 @@ class LawCPrime:
                + self.k0 * wrap_angle(delta - psi))
         r_dot = float(rhs / factor)
         b0, b1, factor = float(b0), float(b1), float(factor)
-        course = Task._trusted("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
+        _check_finite("course", r_dot)
+        course = Task._unchecked("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
         info = {
             "delta": delta, "delta_dot": delta_dot, "delta_ddot": delta_ddot,
             "beta_dot": beta_dot, "beta_ddot": b0 + b1 * r_dot, "factor": factor,
             "psi_dot": psi_dot, "nu_dot": nu_dot, "u_rho_dot_d": forward, "r_dot_d": r_dot,
             "low_speed": False,
         }
-        return TaskStack((*head, speed_task, course), self.name, errors, finished, info)
+        return TaskStack._unchecked((*head, speed_task, course), self.name, errors, finished,
+                                    info)
+
+    def _lateral_row(self, A: ArrayLike) -> NDArray[np.float64] | None:
+        """The ``lateral`` row for ``A`` (None when moot), cached on the entries of ``A``."""
+        matrix = np.asarray(A, dtype=float)
+        key = (matrix.shape, matrix.tobytes())
+        if key != self._lateral_key:
+            probe = no_lateral_force_task(self.model.w, self.model.lateral_inertia,
+                                          np.zeros(3), matrix, 1.0)
+            self._lateral_S = None if probe is None else probe.S
+            self._lateral_key = key
+        return self._lateral_S
+
+    def _lateral_from_bias(self, bias: list[float]) -> Task:
+        """The ``lateral`` task (:func:`no_lateral_force_task`) for the bias ``n(state)``."""
+        w = self.model.w
+        target = -float(w[0] * bias[0] + w[1] * bias[1] + w[2] * bias[2]) / self._lateral_size
+        if not math.isfinite(target):
+            raise GuidanceError(f"task 'lateral': non-finite target {np.array([target])}")
+        return Task._unchecked("lateral", self._lateral_S, np.array([target]), 0,
+                               self._row_weights[0])
 
     def __repr__(self) -> str:
         return (f"LawCPrime({self.target!r}, forward_axis={self.forward_axis:g}, "

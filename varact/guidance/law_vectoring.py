@@ -44,6 +44,7 @@ and still thrusts along the axis.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -53,9 +54,10 @@ from varact.errors import ValidationError
 from varact.guidance._state import unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
+from varact.guidance.law_c import _check_finite
 from varact.guidance.speed import SpeedReference, as_speed_reference
 from varact.guidance.tasks import Task, TaskStack, no_lateral_force_task
-from varact.guidance.virtual_target import VirtualTarget
+from varact.guidance.virtual_target import PathErrors, VirtualTarget
 
 __all__ = ["LawVectoring"]
 
@@ -136,6 +138,11 @@ class LawVectoring:
         self._axis_row = np.array([[c, s, 0.0]])
         self.w = np.array([-s, c, 0.0])
         self._lateral = self.w @ self.M
+        self._ca, self._sa = c, s
+        self._M_rows = self.M.tolist()
+        self._lateral_size = float(np.linalg.norm(self._lateral))
+        self._lateral_key: tuple[Any, bytes] | None = None
+        self._lateral_S: NDArray[np.float64] | None = None
 
     @property
     def forward_axis(self) -> float:
@@ -159,8 +166,21 @@ class LawVectoring:
         of ``chi_d`` neglected), ``nu_dot_u``, ``nu_dot_v`` (the wanted body accelerations),
         ``delta``, ``delta_dot`` and ``e_v`` (velocity error norm [m/s]).
         """
-        x, y, theta, u, v, r = unpack_state(state)
-        errors = self.target.errors(state, s)
+        values = unpack_state(state)
+        x, y, theta, u, v, _ = values
+        full = np.array(values, dtype=float)
+        errors = self.target._errors(x, y, theta, u, v, s)
+        return self._wanted(t, values, full, errors, self.dynamics.bias(full).tolist())
+
+    def _wanted(self, t: float, values: tuple[float, ...] | list[float],
+                full: NDArray[np.float64], errors: PathErrors,
+                bias: list[float]) -> dict[str, float]:
+        """:meth:`wanted_force` from checked values (the per-step path).
+
+        ``values`` and ``full``: the state as floats and as an array; ``errors`` its path
+        errors, ``bias`` the model's ``n(state)``.
+        """
+        x, y, theta, u, v, r = values
         y1_dot = errors.y1_dot
         speed, speed_dot, _ = self.speed(t)
         ct, st = math.cos(theta), math.sin(theta)
@@ -178,13 +198,11 @@ class LawVectoring:
         # body accelerations realising a_d (r_dot does not change u_dot, v_dot), the force
         udot = ct * ax + st * ay + r * v
         vdot = -st * ax + ct * ay - r * u
-        full = np.array([x, y, theta, u, v, r])
-        bias = np.asarray(self.dynamics.bias(full), dtype=float)
-        M = self.M
-        fu = M[0, 0] * udot + M[0, 1] * vdot + bias[0]
-        fv = M[1, 0] * udot + M[1, 1] * vdot + bias[1]
+        (m00, m01, _), (m10, m11, _), _ = self._M_rows
+        fu = m00 * udot + m01 * vdot + bias[0]
+        fv = m10 * udot + m11 * vdot + bias[1]
         Fx, Fy = ct * fu - st * fv, st * fu + ct * fv
-        mass = 0.5 * (M[0, 0] + M[1, 1])
+        mass = 0.5 * (m00 + m11)
         damping = self._damping(full)
         # the acceleration the thrusters will actually give: only the part of F_d along the
         # current axis (predicting with a_d itself would bias the rates by the heading error)
@@ -229,7 +247,7 @@ class LawVectoring:
         jacobian = getattr(self.dynamics, "bias_jacobian", None)
         if jacobian is None:
             return 0.0
-        J = np.asarray(jacobian(state), dtype=float)
+        J = jacobian(state)
         return 0.5 * float(J[0, 0] + J[1, 1])
 
     def tasks(self, t: float, state: ArrayLike, s: float,
@@ -247,9 +265,16 @@ class LawVectoring:
             ``delta``, ``delta_dot``, ``e_v`` [m/s], ``aligned`` (False below ``min_force``).
         """
         t = as_finite_float("t", t)
-        x, y, theta, u, v, r = unpack_state(state)
-        errors = self.target.errors(state, s)
-        wanted = self.wanted_force(t, (x, y, theta, u, v, r), s)
+        return self._tasks(t, unpack_state(state), s, A)
+
+    def _tasks(self, t: float, values: tuple[float, ...] | list[float], s: float,
+               A: ArrayLike | None) -> TaskStack:
+        """:meth:`tasks` from a checked time and state (six floats): the per-step path."""
+        x, y, theta, u, v, r = values
+        errors = self.target._errors(x, y, theta, u, v, s)
+        full = np.array(values, dtype=float)
+        bias = self.dynamics.bias(full).tolist()
+        wanted = self._wanted(t, values, full, errors, bias)
         Fx, Fy = wanted["F_x"], wanted["F_y"]
         force2 = Fx * Fx + Fy * Fy
         force = math.sqrt(force2)
@@ -266,23 +291,38 @@ class LawVectoring:
             theta_d, theta_d_dot, theta_d_ddot, heading_error, aligned = \
                 theta, 0.0, 0.0, 0.0, False
         r_dot = theta_d_ddot + self.k1 * (theta_d_dot - r) + self.k0 * heading_error
-        c, s_a = math.cos(self.alpha), math.sin(self.alpha)
+        c, s_a = self._ca, self._sa
         axial = c * wanted["nu_dot_u"] + s_a * wanted["nu_dot_v"]
         w_thrust, w_heading = self._row_weights
         tasks: list[Task] = []
         if A is not None:
-            lateral = self._lateral_task((x, y, theta, u, v, r), A)
-            if lateral is not None:
-                tasks.append(lateral)
-        tasks.append(Task._trusted("thrust", self._axis_row, np.array([axial]), 1, w_thrust))
-        tasks.append(Task._trusted("heading", _YAW_ROW, np.array([r_dot]), 1, w_heading))
+            row = self._lateral_row(A)
+            if row is not None:
+                target = -float(self.w[0] * bias[0] + self.w[1] * bias[1]
+                                + self.w[2] * bias[2]) / self._lateral_size
+                _check_finite("lateral", target)
+                tasks.append(Task._unchecked("lateral", row, np.array([target]), 0, w_thrust))
+        _check_finite("thrust", axial)
+        _check_finite("heading", r_dot)
+        tasks.append(Task._unchecked("thrust", self._axis_row, np.array([axial]), 1, w_thrust))
+        tasks.append(Task._unchecked("heading", _YAW_ROW, np.array([r_dot]), 1, w_heading))
         finished = errors.at_end and self.target.end == "stop"
         info = {"theta_d": theta_d, "theta_d_dot": theta_d_dot, "heading_error": heading_error,
                 "F_d": force, "theta_d_ddot": theta_d_ddot, "delta": wanted["delta"],
                 "delta_dot": wanted["delta_dot"],
                 "e_v": wanted["e_v"], "aligned": aligned, "r_dot_d": r_dot,
                 "axial_d": axial}
-        return TaskStack(tuple(tasks), self.name, errors, finished, info)
+        return TaskStack._unchecked(tuple(tasks), self.name, errors, finished, info)
+
+    def _lateral_row(self, A: ArrayLike) -> NDArray[np.float64] | None:
+        """The ``lateral`` row for ``A`` (None when moot), cached on the entries of ``A``."""
+        matrix = np.asarray(A, dtype=float)
+        key = (matrix.shape, matrix.tobytes())
+        if key != self._lateral_key:
+            probe = no_lateral_force_task(self.w, self._lateral, np.zeros(3), matrix, 1.0)
+            self._lateral_S = None if probe is None else probe.S
+            self._lateral_key = key
+        return self._lateral_S
 
     def _lateral_task(self, state: tuple[float, ...], A: ArrayLike) -> Task | None:
         bias = np.asarray(self.dynamics.bias(np.asarray(state, dtype=float)), dtype=float)
