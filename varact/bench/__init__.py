@@ -2,6 +2,8 @@
 
 - :mod:`varact.bench.headline`: the control step, ``qp`` and ``hqp`` against the bare DAQP
   solve of the same QPs, in one run (the default table);
+- :mod:`varact.bench.guidance`: the guidance part of the step for laws C, C' and vectoring,
+  and the law selector;
 - :mod:`varact.bench.closed_loop`: wall time of 60 s closed-loop runs;
 - :mod:`varact.bench.allocation`: every allocator and QP backend on many problem shapes, with
   and without the problem build, next to qpsolvers / lsq_linear / numpy baselines (``--full``).
@@ -125,6 +127,11 @@ def run(args: argparse.Namespace) -> int:
           file=sys.stderr, flush=True)
     show("Control step and allocation vs the bare DAQP solve (same QPs, same run)",
          format_headline(headline(steps=args.steps, rounds=args.rounds)))
+    from varact.bench.guidance import format_guidance, guidance_benchmark
+
+    print("varact bench: guidance (each law and the selector)...", file=sys.stderr, flush=True)
+    show("Guidance per law (recorded closed loops replayed) and the selector",
+         format_guidance(guidance_benchmark(steps=args.steps, rounds=args.rounds)))
     if args.full:
         from varact.bench.allocation import DEFAULT_ALLOCATORS, benchmark, format_table
 
