@@ -151,7 +151,7 @@ def test_lateral_row_is_the_closed_form_and_follows_a_new_actuation():
     state = np.array([0.5, -10.5, 0.3, 0.4, 0.1, 0.05])
     follower.reset(state)
     weak = vehicle.geometry * np.array([1.0, 0.01, 0.0, 1.0])
-    stack = follower._step_tasks(0.0, state, weak, vehicle.lower, vehicle.upper)
+    stack = follower._step_tasks(0.0, state, state.tolist(), weak, vehicle.lower, vehicle.upper)
     assert stack.law == "vectoring" and stack.names[0] == "lateral"
     law = follower._vectoring
     lateral = law.w @ np.asarray(vehicle.dynamics.M)
@@ -160,7 +160,7 @@ def test_lateral_row_is_the_closed_form_and_follows_a_new_actuation():
     assert stack["lateral"].target[0] == pytest.approx(
         -law.w @ vehicle.dynamics.bias(state) / size, rel=1e-13)
     pair = vehicle.geometry * np.array([1.0, 0.0, 0.0, 1.0])  # a new object, new entries
-    assert follower._step_tasks(0.0, state, pair, vehicle.lower,
+    assert follower._step_tasks(0.0, state, state.tolist(), pair, vehicle.lower,
                                 vehicle.upper).names == ("thrust", "heading")
 
 
@@ -171,12 +171,12 @@ def test_a_new_actuation_object_is_decided_again_and_a_mutated_public_one_too():
     state = np.array([10.5, 0.3, 1.0, 0.8, 0.1, 0.05])
     follower.reset(state)
     A = vehicle.geometry.copy()
-    follower._step_tasks(0.0, state, A, vehicle.lower, vehicle.upper)
+    follower._step_tasks(0.0, state, state.tolist(), A, vehicle.lower, vehicle.upper)
     assert follower.mode == "C+orientation"
     lost = vehicle.geometry * np.array([0.0, 1.0, 1.0])
-    follower._step_tasks(0.01, state, lost, vehicle.lower, vehicle.upper)
+    follower._step_tasks(0.01, state, state.tolist(), lost, vehicle.lower, vehicle.upper)
     assert follower.mode != "C+orientation"
-    follower._step_tasks(0.02, state, A, vehicle.lower, vehicle.upper)
+    follower._step_tasks(0.02, state, state.tolist(), A, vehicle.lower, vehicle.upper)
     assert follower.mode == "C+orientation"
     A[:, 0] = 0.0  # the public path compares entries: an in-place change is seen
     follower.tasks(0.03, state, A, vehicle.lower, vehicle.upper)

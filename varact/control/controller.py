@@ -250,22 +250,24 @@ class Controller:
     def _check_inputs(self, state: ArrayLike, efficiency: ArrayLike | None
                       ) -> tuple[Array, Array, bytes]:
         """``state``, ``d`` and its key; a ``d`` equal to the last one is not checked again."""
-        if not (type(state) is np.ndarray and state.dtype == _FLOAT and state.shape == (6,)
-                and math.isfinite(sum(state.tolist()))):
-            state = as_finite_array("state", state, (6,))
+        state, _ = _checked_state(state)
+        return (state, *self._check_efficiency(efficiency))
+
+    def _check_efficiency(self, efficiency: ArrayLike | None) -> tuple[Array, bytes]:
+        """``d`` and its key (its bytes); a ``d`` equal to the last one is not checked again."""
         if efficiency is None:
             efficiency = self._ones
-        if type(efficiency) is np.ndarray and efficiency.dtype == _FLOAT \
+        if type(efficiency) is np.ndarray and efficiency.dtype is _FLOAT \
                 and efficiency.shape == (self.n,):
             key = efficiency.tobytes()
             if key == self._d_key:
-                return state, efficiency, key
+                return efficiency, key
         d = as_finite_array("efficiency_estimate", efficiency, (self.n,))
         if d.min() < 0.0 or d.max() > 1.0:
             index = int(np.flatnonzero((d < 0) | (d > 1))[0])
             raise ValidationError(f"efficiency_estimate[{index}]", "a number in [0, 1]",
                                   float(d[index]))
-        return state, d, d.tobytes()
+        return d, d.tobytes()
 
     def _actuation(self, d: Array, key: bytes) -> Array:
         """``A = A' diag(d)``, recomputed only when ``d`` changes."""
@@ -297,13 +299,14 @@ class Controller:
         started = perf_counter()
         if not (type(t) is float and math.isfinite(t)):
             t = as_finite_float("t", t)
-        state, d, key = self._check_inputs(state, efficiency_estimate)
+        state, values = _checked_state(state)
+        d, key = self._check_efficiency(efficiency_estimate)
         A = self._actuation(d, key)
         follower = self.follower
         if follower.s is None:
             follower.reset(state, self._initial_s)
         try:
-            stack = follower._step_tasks(t, state, A, self.lower, self.upper)
+            stack = follower._step_tasks(t, state, values, A, self.lower, self.upper)
         except GuidanceError as error:
             return self._guidance_failed(started, str(error))
         guided = perf_counter()
@@ -398,6 +401,16 @@ class Controller:
     def __repr__(self) -> str:
         return (f"Controller({self.n} thrusters, allocator={self.allocator_name!r}, "
                 f"{self.control_rate:g} Hz, s={self.s})")
+
+
+def _checked_state(state: ArrayLike) -> tuple[Array, list[float]]:
+    """The state as a finite float array (6,) and as six floats (ValidationError if not)."""
+    if type(state) is np.ndarray and state.dtype is _FLOAT and state.shape == (6,):
+        values = state.tolist()
+        if math.isfinite(sum(values)):
+            return state, values
+    state = as_finite_array("state", state, (6,))
+    return state, state.tolist()
 
 
 def _stacked_task_values(guidance_tasks, workspace: ProblemWorkspace,

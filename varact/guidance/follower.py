@@ -338,14 +338,15 @@ class PathFollower:
         decision = self._decide(t, A, lower, upper)
         return self._evaluate(t, state, None, A, lower, upper, decision)
 
-    def _step_tasks(self, t: float, state: NDArray[np.float64], A: NDArray[np.float64],
-                    lower: NDArray[np.float64], upper: NDArray[np.float64]) -> TaskStack:
+    def _step_tasks(self, t: float, state: NDArray[np.float64], values: list[float],
+                    A: NDArray[np.float64], lower: NDArray[np.float64],
+                    upper: NDArray[np.float64]) -> TaskStack:
         """:meth:`tasks` for a caller that owns ``A`` and never changes it in place.
 
-        The controller's per-step path: ``state`` is a checked float array (6,), ``t`` a
-        finite float, and ``A`` a read-only array the caller replaces (never writes) when the
-        efficiencies change, so the same object means the same matrix and the decision is
-        reused without comparing the entries.
+        The controller's per-step path: ``state`` is a checked float array (6,) and
+        ``values`` its six floats, ``t`` a finite float, and ``A`` a read-only array the
+        caller replaces (never writes) when the efficiencies change, so the same object means
+        the same matrix and the decision is reused without comparing the entries.
         """
         if self.s is None:
             self.reset(state)
@@ -353,7 +354,7 @@ class PathFollower:
         if decision is None or A is not self._decided_for:
             decision = self._decide(t, A, lower, upper)
             self._decided_for = A
-        return self._evaluate(t, state, state.tolist(), A, lower, upper, decision)
+        return self._evaluate(t, state, values, A, lower, upper, decision)
 
     def _evaluate(self, t: float, state: ArrayLike, values: list[float] | None, A: ArrayLike,
                   lower: ArrayLike | None, upper: ArrayLike | None,

@@ -32,7 +32,7 @@ from varact._validation import as_finite_float, check_nonnegative, check_positiv
 from varact.errors import GuidanceError, ValidationError
 from varact.guidance._state import unpack_state
 from varact.guidance.approach import ApproachAngle
-from varact.guidance.frenet import target_acceleration, wrap_angle
+from varact.guidance.frenet import target_acceleration
 from varact.guidance.orientation import (
     AlongPath,
     FixedHeading,
@@ -47,6 +47,11 @@ __all__ = ["LawC"]
 
 _YAW_ROW = np.array([[0.0, 0.0, 1.0]])
 _YAW_ROW.setflags(write=False)
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+#: the laws' per-step path sets the fields of their frozen Task / TaskStack records directly
+#: (what :meth:`Task._unchecked` does), the targets checked finite on the scalars
+_new = object.__new__
 
 
 def _check_finite(name: str, value: float) -> None:
@@ -144,29 +149,21 @@ class LawC:
                r: float, s: float, orientation: bool = True) -> TaskStack:
         """:meth:`tasks` from a checked time and state (floats): the per-step path."""
         errors = self.target._errors(x, y, theta_m, u, v, s)
-        nu = errors.nu
-        delta, delta_dot, _ = self.approach.rates(errors.y1, errors.y1_dot)
+        (_, _, _, theta_c, kappa, dkappa, _, y1, nu, beta, psi, s_dot, s1_dot, y1_dot,
+         at_end) = errors
+        delta, delta_dot, _ = self.approach.rates(y1, y1_dot)
         if nu < self.min_speed or nu == 0.0:
-            beta = wrap_angle(errors.theta_c + delta - theta_m)
+            beta = _PI - (_PI - (theta_c + delta - theta_m)) % _TWO_PI  # wrap_angle
             psi = delta
-        else:
-            beta = errors.beta
-            psi = errors.psi
         nu_ref, nu_ref_dot, _ = self.speed(t)
         nu_dot_d = nu_ref_dot + self.k_nu * (nu_ref - nu)
-        psi_dot_d = delta_dot + self.k_psi * wrap_angle(delta - psi)
-        theta_c_dot = errors.kappa * errors.s_dot
+        psi_dot_d = delta_dot + self.k_psi * (_PI - (_PI - (delta - psi)) % _TWO_PI)
+        theta_c_dot = kappa * s_dot
         beta_dot_d = psi_dot_d - r + theta_c_dot
         course_target = nu * beta_dot_d
-        _check_finite("speed", nu_dot_d)
-        _check_finite("course", course_target)
-        cb = math.cos(beta)
-        sb = math.sin(beta)
-        w_speed, w_course, w_orient = self.weights
-        make = Task._unchecked
-        speed_task = make("speed", np.array([[cb, sb, 0.0]]), np.array([nu_dot_d]), 1, w_speed)
-        course_task = make("course", np.array([[-sb, cb, 0.0]]), np.array([course_target]), 1,
-                           w_course)
+        if not (math.isfinite(nu_dot_d) and math.isfinite(course_target)):
+            _check_finite("speed", nu_dot_d)
+            _check_finite("course", course_target)
         info: dict[str, float] = {
             "delta": delta, "delta_dot": delta_dot, "nu_ref": nu_ref,
             "nu_dot_d": nu_dot_d, "beta_dot_d": beta_dot_d, "psi_dot_d": psi_dot_d,
@@ -177,11 +174,11 @@ class LawC:
             if kind is FixedHeading:  # (heading, 0, 0): no context needed
                 theta_d, theta_d_dot, theta_d_ddot = target.heading, 0.0, 0.0
             else:
-                s_ddot = 0.0 if errors.at_end else target_acceleration(
-                    nu, nu_dot_d, psi, psi_dot_d, errors.s1_dot, self.target.k_s)
-                theta_c_ddot = errors.dkappa * errors.s_dot ** 2 + errors.kappa * s_ddot
+                s_ddot = 0.0 if at_end else target_acceleration(
+                    nu, nu_dot_d, psi, psi_dot_d, s1_dot, self.target.k_s)
+                theta_c_ddot = dkappa * s_dot ** 2 + kappa * s_ddot
                 if kind is AlongPath:  # the path heading (plus offset) and its rates
-                    theta_d = errors.theta_c + target.offset
+                    theta_d = theta_c + target.offset
                     theta_d_dot, theta_d_ddot = theta_c_dot, theta_c_ddot
                 else:
                     course = theta_m + beta
@@ -192,21 +189,38 @@ class LawC:
                         nu * cc, nu * sc,
                         nu_dot_d * cc - nu * course_rate * sc,
                         nu_dot_d * sc + nu * course_rate * cc,
-                        errors.theta_c, theta_c_dot, theta_c_ddot,
+                        theta_c, theta_c_dot, theta_c_ddot,
                     )
                     theta_d, theta_d_dot, theta_d_ddot = target.reference(context)
             r_dot_d = (theta_d_ddot + self.k1 * (theta_d_dot - r)
-                       + self.k0 * wrap_angle(theta_d - theta_m))
+                       + self.k0 * (_PI - (_PI - (theta_d - theta_m)) % _TWO_PI))
             _check_finite("orientation", r_dot_d)
-            tasks: tuple[Task, ...] = (
-                speed_task, course_task,
-                make("orientation", _YAW_ROW, np.array([r_dot_d]), 2, w_orient))
             info["theta_d"] = theta_d
             info["r_dot_d"] = r_dot_d
+            targets = np.array([nu_dot_d, course_target, r_dot_d])
+        else:
+            targets = np.array([nu_dot_d, course_target])
+        # the tasks' targets are views of one new array (nothing writes to a task's arrays)
+        cb = math.cos(beta)
+        sb = math.sin(beta)
+        w_speed, w_course, w_orient = self.weights
+        speed_task = _new(Task)
+        speed_task.__dict__.update(name="speed", S=np.array([[cb, sb, 0.0]]),
+                                   target=targets[0:1], priority=1, weight=w_speed)
+        course_task = _new(Task)
+        course_task.__dict__.update(name="course", S=np.array([[-sb, cb, 0.0]]),
+                                    target=targets[1:2], priority=1, weight=w_course)
+        if targets.size == 3:
+            orientation_task = _new(Task)
+            orientation_task.__dict__.update(name="orientation", S=_YAW_ROW,
+                                             target=targets[2:3], priority=2, weight=w_orient)
+            tasks: tuple[Task, ...] = (speed_task, course_task, orientation_task)
         else:
             tasks = (speed_task, course_task)
-        finished = errors.at_end and self.target.end == "stop"
-        return TaskStack._unchecked(tasks, self.name, errors, finished, info)
+        stack = _new(TaskStack)
+        stack.__dict__.update(tasks=tasks, law=self.name, errors=errors,
+                              finished=at_end and self.target.end == "stop", info=info)
+        return stack
 
     def __repr__(self) -> str:
         return (f"LawC({self.target!r}, speed={self.speed!r}, k_nu={self.k_nu:g}, "
