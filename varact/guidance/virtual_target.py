@@ -114,11 +114,11 @@ class VirtualTarget:
     def errors(self, state: ArrayLike, s: float) -> PathErrors:
         """Return the errors of ``state`` ``[x, y, theta_m, u, v, r]`` for the target at ``s``."""
         x, y, theta_m, u, v, _ = unpack_state(state)
-        return self._errors(x, y, theta_m, u, v, s)
+        return self._errors(x, y, theta_m, u, v, float(s))
 
     def _errors(self, x: float, y: float, theta_m: float, u: float, v: float,
                 s: float) -> PathErrors:
-        """:meth:`errors` from an already checked state (floats): the per-step path.
+        """:meth:`errors` from an already checked state and a float ``s``: the per-step path.
 
         The arithmetic of :mod:`varact.guidance.frenet`, written out (same operations, same
         order, so the same floating-point results).
@@ -126,7 +126,8 @@ class VirtualTarget:
         if not math.isfinite(s):
             raise ValidationError("s", "a finite arc length [m]", s)
         path = self.path
-        point_s, x_path, y_path, theta_c, kappa, dkappa = path.evaluate(s)
+        point_s, x_path, y_path, theta_c, kappa, dkappa = (
+            path._closed_values(s) if path.closed else path.evaluate(s))
         # frenet_errors
         dx = x - x_path
         dy = y - y_path

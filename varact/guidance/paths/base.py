@@ -99,17 +99,9 @@ class Path(ABC):
         and raise :class:`~varact.errors.ValidationError` outside: they never extrapolate.
         """
         s = float(s)
-        length = self.length
         if self.closed:
-            laps = math.floor(s / length)
-            local = s - laps * length
-            if local >= length:  # rounding at the wrap
-                local -= length
-                laps += 1
-            x, y, heading, kappa, dkappa = self._local(local)
-            if laps:
-                heading += laps * self._turn
-            return PathPoint(s, x, y, heading, kappa, dkappa)
+            return PathPoint(*self._closed_values(s))
+        length = self.length
         if not (0.0 <= s <= length):
             tolerance = _RANGE_TOLERANCE * max(length, 1.0)
             if not (-tolerance <= s <= length + tolerance) or not math.isfinite(s):
@@ -123,6 +115,22 @@ class Path(ABC):
             s = min(max(s, 0.0), length)
         x, y, heading, kappa, dkappa = self._local(s)
         return PathPoint(s, x, y, heading, kappa, dkappa)
+
+    def _closed_values(self, s: float) -> tuple[float, float, float, float, float, float]:
+        """``(s, x, y, heading, curvature, curvature_rate)`` of a closed path at any float ``s``.
+
+        What :meth:`evaluate` returns, as a plain tuple (the per-step path of the guidance).
+        """
+        length = self.length
+        laps = math.floor(s / length)
+        local = s - laps * length
+        if local >= length:  # rounding at the wrap
+            local -= length
+            laps += 1
+        x, y, heading, kappa, dkappa = self._local(local)
+        if laps:
+            heading += laps * self._turn
+        return s, x, y, heading, kappa, dkappa
 
     @property
     def _turn(self) -> float:
