@@ -168,13 +168,26 @@ def forward_axis(A: ArrayLike, lower: ArrayLike | None = None,
     one with ``cos(alpha) > 0`` (then ``sin(alpha) > 0``).
     """
     matrix = as_finite_array("A", A, (3, None))
-    forces = matrix[:2]
-    left, _, _ = np.linalg.svd(forces, full_matrices=False)
-    e = left[:, 0]
-    push = e @ forces
+    low = high = None
     if lower is not None and upper is not None:
         low = as_finite_array("lower", lower, (matrix.shape[1],), allow_inf=True)
         high = as_finite_array("upper", upper, (matrix.shape[1],), allow_inf=True)
+    return _forward_axis(matrix, low, high, previous)
+
+
+def _forward_axis(matrix: NDArray[np.float64], low: NDArray[np.float64] | None,
+                  high: NDArray[np.float64] | None, previous: float | None,
+                  left: NDArray[np.float64] | None = None) -> float:
+    """:func:`forward_axis` of a checked ``matrix`` and bounds.
+
+    ``left``: the left singular vectors of ``matrix[:2]`` when the caller has them.
+    """
+    forces = matrix[:2]
+    if left is None:
+        left, _, _ = np.linalg.svd(forces, full_matrices=False)
+    e = left[:, 0]
+    push = e @ forces
+    if low is not None and high is not None:
         ahead = float(np.maximum(high * push, low * push).sum())
         astern = float(np.maximum(-high * push, -low * push).sum())
         preference = ahead - astern
@@ -203,6 +216,12 @@ def lateral_capability(A: ArrayLike, lower: ArrayLike, upper: ArrayLike) -> floa
     n = matrix.shape[1]
     low = as_finite_array("lower", lower, (n,), allow_inf=True)
     high = as_finite_array("upper", upper, (n,), allow_inf=True)
+    return _lateral_capability(matrix, low, high)
+
+
+def _lateral_capability(matrix: NDArray[np.float64], low: NDArray[np.float64],
+                        high: NDArray[np.float64]) -> float:
+    """:func:`lateral_capability` of a checked ``matrix`` and bounds."""
     along = _UNIT.T @ matrix[:2]  # (72, n)
     support = np.maximum(along * high, along * low).sum(axis=1)
     return float(support.min())
@@ -217,12 +236,25 @@ def actuation_measures(A: ArrayLike, length_scale: float = 1.0) -> dict[str, flo
     """
     matrix = as_finite_array("A", A, (3, None))
     scale = check_positive("length_scale", length_scale)
+    return _measures(matrix, scale)
+
+
+def _measures(matrix: NDArray[np.float64], scale: float) -> dict[str, float]:
+    """:func:`actuation_measures` of a checked ``matrix`` (3 x n) and ``scale`` > 0.
+
+    One SVD of the force rows gives both their spread and the forward axis.
+    """
     scaled = matrix.copy()
     scaled[2] /= scale
-    force_spread = _spread(matrix[:2], 1)
+    forces = matrix[:2]
+    if forces.shape[1] > 1:
+        left, values, _ = np.linalg.svd(forces, full_matrices=False)
+        force_spread = 0.0 if values[0] <= 0.0 else float(values[1] / values[0])
+    else:
+        left, force_spread = None, 0.0
     rank3 = _spread(scaled, 2)
-    if np.abs(matrix[:2]).max() > 0.0:
-        alpha = forward_axis(matrix)
+    if np.abs(forces).max() > 0.0:
+        alpha = _forward_axis(matrix, None, None, None, left)
         along = math.cos(alpha) * matrix[0] + math.sin(alpha) * matrix[1]
         turn = _spread(np.vstack([along, scaled[2]]), 1)
     else:
@@ -345,9 +377,14 @@ class LawSelector:
         """
         time = as_finite_float("t", t)
         matrix = as_finite_array("A", A, (3, None))
+        low = high = None
+        if lower is not None and upper is not None:
+            n = matrix.shape[1]
+            low = as_finite_array("lower", lower, (n,), allow_inf=True)
+            high = as_finite_array("upper", upper, (n,), allow_inf=True)
         if self.length_scale is None:
             self.length_scale = self._scale_from(matrix)
-        measures = actuation_measures(matrix, self.length_scale)
+        measures = _measures(matrix, self.length_scale)
         first = self.current is None
         on, off = self.on_threshold, self.off_threshold
         spread = self._flag("force_spread", measures["force_spread"], on, off, first)
@@ -358,7 +395,7 @@ class LawSelector:
             need = as_finite_float("demand", demand)
             if need < 0:
                 raise ValidationError("demand", "a force >= 0 [N]", demand)
-            capability = lateral_capability(matrix, lower, upper)
+            capability = _lateral_capability(matrix, low, high)
             ratio = math.inf if need == 0.0 and capability > 0.0 else (
                 capability / need if need > 0.0 else 0.0)
             measures["lateral_capability"] = capability
@@ -397,7 +434,7 @@ class LawSelector:
         elif turn or turn_rank:
             law, orientation = "C'", False
             previous_axis = previous.forward_axis if previous is not None else None
-            alpha = forward_axis(matrix, lower, upper, previous_axis)
+            alpha = _forward_axis(matrix, low, high, previous_axis)
             reason = (f"{prefix}the remaining thrusters push along one direction "
                       f"({math.degrees(alpha):.1f} deg in the body, {spread_text}) but not on "
                       f"one line (turn spread {measures['turn_spread']:.3g}): they can push "
