@@ -19,10 +19,14 @@ from varact.guidance.law_c_prime import ForwardTurnModel
 from varact.plant import crab3, twin_propeller, vectored_rov
 from varact.plant.integrators import integrate
 
+from .ramp_study import twin_with_bow
+
 CRAB = (crab3, Circle((0.0, 0.0), 10.0), {"orientation": FixedHeading(math.pi / 4)},
         np.ones(3), np.array([-4.0, -12.0, 0.0, 0.5, 0.0, 0.0]))
 TWIN = (twin_propeller, Circle((0.0, 0.0), 30.0), {}, np.ones(2),
         np.array([0.0, -32.0, 0.0, 1.0, 0.0, 0.0]))
+BOW = (twin_with_bow, Circle((0.0, 0.0), 30.0), {"speed": 1.5}, np.array([1.0, 1.0, 0.2]),
+       np.array([30.0, 0.0, math.pi / 2, 1.5, 0.0, 0.0]))
 ROV = (vectored_rov, Circle((0.0, 0.0), 10.0), {}, np.array([1.0, 0.0, 0.0, 1.0]),
        np.array([0.0, -11.0, 0.0, 0.3, 0.0, 0.0]))
 
@@ -95,8 +99,9 @@ def test_law_c_step_tasks_match_the_equations_on_a_recorded_run():
             assert task.S.shape == (1, 3) and task.target.shape == (1,)
 
 
-@pytest.mark.parametrize(("case", "law"), [(CRAB, "C"), (TWIN, "C'"), (ROV, "vectoring")],
-                         ids=["C", "C'", "vectoring"])
+@pytest.mark.parametrize(("case", "law"), [(CRAB, "C"), (TWIN, "C'"), (ROV, "vectoring"),
+                                           (BOW, "unified")],
+                         ids=["C", "C'", "vectoring", "unified"])
 def test_step_path_equals_the_validating_follower(case, law):
     """Same tasks (bit for bit) as the public follower given the states as plain lists."""
     vehicle, controller, times, states, arcs, stacks = _closed_loop(case)

@@ -169,6 +169,8 @@ class PathFollower:
         self._last_A: NDArray[np.float64] | None = None
         self._decided_for: NDArray[np.float64] | None = None
         self._authority_of: LawDecision | None = None
+        self._turning_of: LawDecision | None = None
+        self._turning: LawCPrime | LawVectoring | None = None
         self._authority = 0.0
         self._last_reason = ""
         self.thruster_names = None if thruster_names is None else list(thruster_names)
@@ -225,6 +227,7 @@ class PathFollower:
         self._last_A = None
         self._decided_for = None
         self.decision = None
+        self._turning_of = None
         self._hold_heading = None
         return self.s
 
@@ -372,7 +375,10 @@ class PathFollower:
                 self._authority_of, self._authority = decision, lam
             if 1e-3 < lam < 0.999 and decision.measures.get("turn_spread", 0.0) > 1e-9:
                 self._hold_heading = None
-                return self._unified_tasks(t, state, A, lower, upper, decision)
+                if values is None:
+                    t = as_finite_float("t", t)
+                    values = unpack_state(state)
+                return self._unified_tasks(t, values, A, lower, upper, decision)
             # at the ends the unified law is exactly one of the laws: the switched path below
         if decision.law == "C":
             self._hold_heading = None
@@ -450,8 +456,10 @@ class PathFollower:
             return law
         return self._law_vectoring(alpha)
 
-    def _unified_tasks(self, t: float, state: ArrayLike, A: ArrayLike, lower: ArrayLike | None,
-                       upper: ArrayLike | None, decision: LawDecision) -> TaskStack:
+    def _unified_tasks(self, t: float, values: tuple[float, ...] | list[float], A: ArrayLike,
+                       lower: ArrayLike | None, upper: ArrayLike | None,
+                       decision: LawDecision) -> TaskStack:
+        """The blended stack (module docstring) from a checked time and state (floats)."""
         matrix = np.asarray(A, dtype=float)
         lam = self.authority(decision.measures)
         self.lateral_authority = lam
@@ -459,22 +467,28 @@ class PathFollower:
         tasks: list[Task] = []
         info: dict[str, Any] = {"lambda": lam}
         base: TaskStack | None = None
+        make = Task._unchecked  # the laws' targets are checked already
         if c_factor > 1e-6:
-            stack_c = self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
+            stack_c = self.law_c._tasks(t, *values, self.s, decision.orientation)
             base = stack_c
             info.update(stack_c.info)
             for task in stack_c.tasks:
                 factor = c_factor if task.priority == 1 else 1.0
-                tasks.append(Task._trusted(task.name, task.S, task.target, task.priority,
-                                           task.weight * factor))
+                tasks.append(make(task.name, task.S, task.target, task.priority,
+                                  task.weight * factor))
         if turn_factor > 1e-6 and decision.law in ("C", "C'") and \
                 decision.measures.get("turn_spread", 0.0) > 1e-9:
-            turning = self._turning_law(matrix, lower, upper)
+            if self._turning_of is decision:  # same actuation: same law as last step
+                turning = self._turning
+            else:
+                turning = self._turning_law(matrix, lower, upper)
+                self._turning_of, self._turning = decision, turning
+            lateral = matrix if lam == 0.0 else None
             try:
-                stack_turn = turning.tasks(t, state, self.s, matrix if lam == 0.0 else None)
+                stack_turn = turning._tasks(t, values, self.s, lateral)
             except LawUnavailableError:  # C' lost its factor at this state: vectoring
                 turning = self._law_vectoring(turning.forward_axis)
-                stack_turn = turning.tasks(t, state, self.s, matrix if lam == 0.0 else None)
+                stack_turn = turning._tasks(t, values, self.s, lateral)
             if base is None:
                 base = stack_turn
                 info.update(stack_turn.info)
@@ -483,17 +497,18 @@ class PathFollower:
                 if task.priority == 0:
                     tasks.append(task)
                     continue
-                tasks.append(Task._trusted(f"turn-{task.name}", task.S, task.target,
-                                           task.priority, task.weight * turn_factor))
+                tasks.append(make(f"turn-{task.name}", task.S, task.target, task.priority,
+                                  task.weight * turn_factor))
         if base is None:  # rank 2 forces, no turning authority and lambda ~ 0: C anyway
-            base = self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
+            base = self.law_c._tasks(t, *values, self.s, decision.orientation)
             tasks = list(base.tasks)
             info.update(base.info)
         info["lambda"] = lam
-        self._record(t, "unified", f"{decision.reason} (unified law: lateral authority "
-                                   f"{lam:.2f}, the path shared between the sideslip and "
-                                   f"the yaw)")
-        return TaskStack(tuple(tasks), "unified", base.errors, base.finished, info)
+        if self._mode != "unified":
+            self._record(t, "unified", f"{decision.reason} (unified law: lateral authority "
+                                       f"{lam:.2f}, the path shared between the sideslip and "
+                                       f"the yaw)")
+        return TaskStack._unchecked(tuple(tasks), "unified", base.errors, base.finished, info)
 
     def advance(self, state: ArrayLike, dt: float, s_dot: float | None = None) -> bool:
         """Move the target one control step ``dt`` [s] (explicit Euler at ``state``).
