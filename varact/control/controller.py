@@ -204,6 +204,7 @@ class Controller:
                        and not isinstance(self.allocator, FunctionAllocator))
         self._ones = np.ones(n)
         self._ones.setflags(write=False)
+        self._shape = (n,)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -299,9 +300,19 @@ class Controller:
         started = perf_counter()
         if not (type(t) is float and math.isfinite(t)):
             t = as_finite_float("t", t)
-        state, values = _checked_state(state)
-        d, key = self._check_efficiency(efficiency_estimate)
-        A = self._actuation(d, key)
+        if type(state) is np.ndarray and state.dtype is _FLOAT and state.shape == (6,):
+            values = state.tolist()
+            if not math.isfinite(sum(values)):
+                state, values = _checked_state(state)
+        else:
+            state, values = _checked_state(state)
+        d = efficiency_estimate
+        if d is None or type(d) is not np.ndarray or d.dtype is not _FLOAT \
+                or (key := d.tobytes()) != self._d_key or d.shape != self._shape:
+            d, key = self._check_efficiency(d)
+            A = self._actuation(d, key)
+        else:  # the same d as last step: the same A
+            A = self._A
         follower = self.follower
         if follower.s is None:
             follower.reset(state, self._initial_s)

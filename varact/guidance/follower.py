@@ -383,8 +383,10 @@ class PathFollower:
         if decision.law == "C":
             self._hold_heading = None
             law_c = self.law_c
-            with_orientation = decision.orientation and law_c.orientation is not None
-            self._record(t, "C+orientation" if with_orientation else "C", decision.reason)
+            mode = "C+orientation" if decision.orientation and law_c.orientation is not None \
+                else "C"
+            if mode != self._mode:
+                self._record(t, mode, decision.reason)
             if values is None:
                 t = as_finite_float("t", t)
                 values = unpack_state(state)

@@ -1,0 +1,60 @@
+"""The step's cheap input checks: what a caller hands over every period is still checked.
+
+The step skips the full validation of ``d`` while its bytes equal the last step's and reuses
+the decision and the actuation matrix then; an array changed in place, a bad value after good
+steps, or a bad time must still be seen.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from varact.control import Controller
+from varact.errors import ValidationError
+from varact.guidance import Circle, FixedHeading, PathFollower
+from varact.plant import crab3
+
+START = np.array([-4.0, -12.0, 0.0, 0.5, 0.0, 0.0])
+
+
+def _controller():
+    vehicle = crab3()
+    follower = PathFollower(Circle((0.0, 0.0), 10.0), vehicle.dynamics,
+                            orientation=FixedHeading(math.pi / 4))
+    return Controller(vehicle, follower, "qp")
+
+
+def test_an_efficiency_buffer_changed_in_place_is_a_new_actuation():
+    reused, fresh = _controller(), _controller()
+    d = np.ones(3)
+    for k in range(3):
+        reused.step(0.01 * k, START, d)
+        fresh.step(0.01 * k, START, np.ones(3))
+    d[0] = 0.0  # the caller's buffer, written in place
+    lost = np.array([0.0, 1.0, 1.0])
+    out = reused.step(0.03, START, d)
+    expected = fresh.step(0.03, START, lost)
+    assert out.law == expected.law != "C+orientation"
+    assert np.array_equal(out.forces, expected.forces)
+
+
+def test_bad_values_after_good_steps_are_refused_with_the_parameter_named():
+    controller = _controller()
+    d = np.ones(3)
+    controller.step(0.0, START, d)
+    bad_state = START.copy()
+    bad_state[4] = math.inf
+    with pytest.raises(ValidationError, match="state"):
+        controller.step(0.01, bad_state, d)
+    d[1] = 1.5
+    with pytest.raises(ValidationError, match=r"efficiency_estimate\[1\]"):
+        controller.step(0.01, START, d)
+    with pytest.raises(ValidationError, match="efficiency_estimate"):
+        controller.step(0.01, START, np.ones((3, 1)))
+    with pytest.raises(ValidationError, match="t"):
+        controller.step(math.nan, START, np.ones(3))
+    # integer arrays and numbers are accepted and give the same forces as floats
+    a, b = _controller(), _controller()
+    assert np.array_equal(a.step(0, [-4, -12, 0, 1, 0, 0], np.array([1, 1, 1])).forces,
+                          b.step(0.0, np.array([-4.0, -12.0, 0.0, 1.0, 0.0, 0.0])).forces)
