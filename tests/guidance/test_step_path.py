@@ -186,3 +186,43 @@ def test_a_new_actuation_object_is_decided_again_and_a_mutated_public_one_too():
     A[:, 0] = 0.0  # the public path compares entries: an in-place change is seen
     follower.tasks(0.03, state, A, vehicle.lower, vehicle.upper)
     assert follower.mode != "C+orientation"
+
+
+class _WithTwin(type(twin_propeller().dynamics)):
+    """The twin propeller's model with a float twin ``bias_terms`` of its bias (written out)."""
+
+    def bias(self, state):
+        return super().bias(state)
+
+    def bias_terms(self, u, v, r):
+        """Damping plus the Coriolis-centripetal vector ``(-r p_y, r p_x, u p_y - v p_x)``
+        of the momentum ``p = M[:2] nu`` (M symmetric)."""
+        nu = np.array([u, v, r])
+        p_x, p_y = np.asarray(self.M)[:2] @ nu
+        coriolis = np.array([-r * p_y, r * p_x, u * p_y - v * p_x])
+        return tuple(float(value) for value in self.linear_damping @ nu
+                     + self.quadratic_damping @ (np.abs(nu) * nu) + coriolis)
+
+
+def test_a_float_twin_of_the_bias_gives_the_same_c_prime_and_vectoring_tasks():
+    plain = twin_propeller().dynamics
+    assert np.allclose(plain.M, np.asarray(plain.M).T)
+    twin = _WithTwin.__new__(_WithTwin)
+    twin.__dict__.update(plain.__dict__)
+    _, _, _, states, arcs, _ = _closed_loop(TWIN, steps=100)
+    vehicle = twin_propeller()
+    A = vehicle.geometry * np.array([1.0, 1.0])
+    for law in ("C'", "vectoring"):
+        with_twin = PathFollower(Circle((0.0, 0.0), 30.0), twin, law=law)
+        without = PathFollower(Circle((0.0, 0.0), 30.0), plain, law=law)
+        inner = with_twin._law_c_prime(0.0) if law == "C'" else with_twin._law_vectoring(0.0)
+        assert inner._bias_terms and not (
+            without._law_c_prime(0.0) if law == "C'" else without._law_vectoring(0.0)
+        )._bias_terms
+        for state, s in zip(states, arcs, strict=True):
+            with_twin.s = without.s = s
+            got = with_twin.tasks(0.0, state, A)
+            expected = without.tasks(0.0, state, A)
+            assert got.names == expected.names
+            for task, other in zip(got, expected, strict=True):
+                np.testing.assert_allclose(task.target, other.target, rtol=1e-12, atol=1e-12)

@@ -21,3 +21,27 @@ def unpack_state(state: ArrayLike) -> tuple[float, float, float, float, float, f
         if math.isfinite(sum(values)):
             return tuple(values)  # type: ignore[return-value]
     return tuple(as_finite_array("state", state, (6,)).tolist())  # type: ignore[return-value]
+
+
+def has_bias_terms(dynamics: object) -> bool:
+    """Whether ``dynamics`` has a float twin ``bias_terms(u, v, r)`` of its ``bias(state)``.
+
+    Only when the class that defines ``bias`` defines ``bias_terms`` too (a subclass that
+    overrides ``bias`` alone is called through ``bias``), as the plant's derivative does.
+    """
+    for klass in type(dynamics).__mro__:
+        if "bias" in vars(klass):
+            return "bias_terms" in vars(klass)
+    return False
+
+
+def bias_values(dynamics: object, twin: bool, values: tuple[float, ...] | list[float],
+                state: np.ndarray) -> tuple[float, ...] | list[float]:
+    """The model's bias ``n`` at the state, as three floats.
+
+    Through ``bias_terms`` when ``twin`` (see :func:`has_bias_terms`), else ``bias(state)``;
+    ``values`` and ``state`` are the state as six floats and as an array (6,).
+    """
+    if twin:
+        return dynamics.bias_terms(values[3], values[4], values[5])  # type: ignore[attr-defined]
+    return np.asarray(dynamics.bias(state), dtype=float).tolist()  # type: ignore[attr-defined]

@@ -57,7 +57,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_positive
 from varact.errors import GuidanceError, LawUnavailableError, ValidationError
-from varact.guidance._state import unpack_state
+from varact.guidance._state import bias_values, has_bias_terms, unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
 from varact.guidance.law_c import _check_finite
@@ -133,7 +133,7 @@ class ForwardTurnModel:
             ``(u_dd, v_dd) = uv_dd_0 + uv_dd_1 r_dot`` (2,).
         """
         state = np.asarray(state, dtype=float)
-        bias = self.dynamics.bias(state).tolist()
+        bias = np.asarray(self.dynamics.bias(state), dtype=float).tolist()
         u_dot, v_dot, r_dot_0, uv_dd_0, uv_dd_1 = self._affine(
             state, bias, forward_acceleration, forward_jerk)
         E_inv = self.E_inv
@@ -278,6 +278,7 @@ class LawCPrime:
         self._speed_row = np.array([[self._ca, self._sa, 0.0]])
         self._speed_row.setflags(write=False)
         self._lateral_size = float(np.linalg.norm(self.model.lateral_inertia))
+        self._bias_terms = has_bias_terms(dynamics)
         self._lateral_key: tuple[Any, bytes] | None = None
         self._lateral_S: NDArray[np.float64] | None = None
 
@@ -372,7 +373,7 @@ class LawCPrime:
         bias = None
         head: tuple[Task, ...] = ()
         if A is not None and self._lateral_row(A) is not None:
-            bias = self.dynamics.bias(state_array).tolist()
+            bias = bias_values(self.dynamics, self._bias_terms, values, state_array)
             head = (self._lateral_from_bias(bias),)
         _check_finite("speed", forward)
         speed_task = Task._unchecked("speed", self._speed_row, np.array([forward]), 1, w_speed)
@@ -386,7 +387,7 @@ class LawCPrime:
                                         {"delta": delta, "delta_dot": delta_dot,
                                          "low_speed": True})
         if bias is None:
-            bias = self.dynamics.bias(state_array).tolist()
+            bias = bias_values(self.dynamics, self._bias_terms, values, state_array)
         u_dot, v_dot, _, uv_dd_0, uv_dd_1 = self.model._affine(
             state_array, bias, forward, forward_jerk)  # u_dot, v_dot independent of r_dot
         nu2 = nu * nu

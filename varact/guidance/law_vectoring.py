@@ -51,7 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_nonnegative, check_positive
 from varact.errors import ValidationError
-from varact.guidance._state import unpack_state
+from varact.guidance._state import bias_values, has_bias_terms, unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
 from varact.guidance.law_c import _check_finite
@@ -141,6 +141,7 @@ class LawVectoring:
         self._ca, self._sa = c, s
         self._M_rows = self.M.tolist()
         self._lateral_size = float(np.linalg.norm(self._lateral))
+        self._bias_terms = has_bias_terms(dynamics)
         self._lateral_key: tuple[Any, bytes] | None = None
         self._lateral_S: NDArray[np.float64] | None = None
 
@@ -170,7 +171,8 @@ class LawVectoring:
         x, y, theta, u, v, _ = values
         full = np.array(values, dtype=float)
         errors = self.target._errors(x, y, theta, u, v, s)
-        return self._wanted(t, values, full, errors, self.dynamics.bias(full).tolist())
+        return self._wanted(t, values, full, errors,
+                            bias_values(self.dynamics, self._bias_terms, values, full))
 
     def _wanted(self, t: float, values: tuple[float, ...] | list[float],
                 full: NDArray[np.float64], errors: PathErrors,
@@ -273,7 +275,7 @@ class LawVectoring:
         x, y, theta, u, v, r = values
         errors = self.target._errors(x, y, theta, u, v, s)
         full = np.array(values, dtype=float)
-        bias = self.dynamics.bias(full).tolist()
+        bias = bias_values(self.dynamics, self._bias_terms, values, full)
         wanted = self._wanted(t, values, full, errors, bias)
         Fx, Fy = wanted["F_x"], wanted["F_y"]
         force2 = Fx * Fx + Fy * Fy
