@@ -204,11 +204,20 @@ class _WithTwin(type(twin_propeller().dynamics)):
                      + self.quadratic_damping @ (np.abs(nu) * nu) + coriolis)
 
 
+class _WithoutTwin(type(twin_propeller().dynamics)):
+    """The same model through ``bias`` only (a subclass overriding ``bias`` alone)."""
+
+    def bias(self, state):
+        return super().bias(state)
+
+
 def test_a_float_twin_of_the_bias_gives_the_same_c_prime_and_vectoring_tasks():
-    plain = twin_propeller().dynamics
-    assert np.allclose(plain.M, np.asarray(plain.M).T)
+    model = twin_propeller().dynamics
+    assert np.allclose(model.M, np.asarray(model.M).T)
     twin = _WithTwin.__new__(_WithTwin)
-    twin.__dict__.update(plain.__dict__)
+    twin.__dict__.update(model.__dict__)
+    plain = _WithoutTwin.__new__(_WithoutTwin)
+    plain.__dict__.update(model.__dict__)
     _, _, _, states, arcs, _ = _closed_loop(TWIN, steps=100)
     vehicle = twin_propeller()
     A = vehicle.geometry * np.array([1.0, 1.0])
