@@ -151,11 +151,22 @@ class LawC:
         errors = self.target._errors(x, y, theta_m, u, v, s)
         (_, _, _, theta_c, kappa, dkappa, _, y1, nu, beta, psi, s_dot, s1_dot, y1_dot,
          at_end) = errors
-        delta, delta_dot, _ = self.approach.rates(y1, y1_dot)
+        approach = self.approach
+        if type(approach) is ApproachAngle:  # ApproachAngle.rates, written out
+            k = approach.k_delta
+            tanh = math.tanh(k * y1)
+            delta = -approach.theta_a * tanh
+            delta_dot = -approach.theta_a * k * (1.0 - tanh * tanh) * y1_dot
+        else:
+            delta, delta_dot, _ = approach.rates(y1, y1_dot)
         if nu < self.min_speed or nu == 0.0:
             beta = _PI - (_PI - (theta_c + delta - theta_m)) % _TWO_PI  # wrap_angle
             psi = delta
-        nu_ref, nu_ref_dot, _ = self.speed(t)
+        speed = self.speed
+        if type(speed) is SpeedReference and speed.function is None:  # a constant reference
+            nu_ref, nu_ref_dot = speed.value, 0.0
+        else:
+            nu_ref, nu_ref_dot, _ = speed(t)
         nu_dot_d = nu_ref_dot + self.k_nu * (nu_ref - nu)
         psi_dot_d = delta_dot + self.k_psi * (_PI - (_PI - (delta - psi)) % _TWO_PI)
         theta_c_dot = kappa * s_dot
