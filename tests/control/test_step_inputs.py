@@ -58,3 +58,28 @@ def test_bad_values_after_good_steps_are_refused_with_the_parameter_named():
     a, b = _controller(), _controller()
     assert np.array_equal(a.step(0, [-4, -12, 0, 1, 0, 0], np.array([1, 1, 1])).forces,
                           b.step(0.0, np.array([-4.0, -12.0, 0.0, 1.0, 0.0, 0.0])).forces)
+
+
+def test_values_kept_from_earlier_steps_do_not_change_with_later_steps():
+    """The step refills its law C stack in place: what it returned before must not move."""
+    fast = _controller()
+    full = Controller(crab3(), PathFollower(Circle((0.0, 0.0), 10.0), crab3().dynamics,
+                                            orientation=FixedHeading(math.pi / 4)), "qp",
+                      records=True)
+    kept, expected = [], []
+    state = START.copy()
+    for k in range(40):
+        state = state + np.array([0.02, 0.01, 0.005, 0.0, 0.003, 0.001])  # a moving state
+        out = fast.step(0.01 * k, state, np.ones(3))
+        reference = full.step(0.01 * k, state, np.ones(3))
+        kept.append((out.tasks, out.info, out.errors, out.forces))
+        expected.append((np.concatenate([task.target for task in reference.stack]),
+                         dict(reference.info), reference.errors, reference.forces.copy(),
+                         reference.tasks.residuals.copy()))
+    for (values, info, errors, forces), (target, info_ref, errors_ref, forces_ref,
+                                          residuals) in zip(kept, expected, strict=True):
+        assert np.array_equal(values.target, target)
+        assert info == info_ref and errors == errors_ref
+        # the records path builds its problem anew: the same numbers up to round-off
+        np.testing.assert_allclose(values.residuals, residuals, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(forces, forces_ref, rtol=0, atol=1e-12)

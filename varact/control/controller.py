@@ -317,7 +317,8 @@ class Controller:
         if follower.s is None:
             follower.reset(state, self._initial_s)
         try:
-            stack = follower._step_tasks(t, state, values, A, self.lower, self.upper)
+            stack = follower._step_tasks(t, state, values, A, self.lower, self.upper,
+                                         self._reuse)
         except GuidanceError as error:
             return self._guidance_failed(started, str(error))
         guided = perf_counter()
@@ -431,8 +432,9 @@ def _stacked_task_values(guidance_tasks, workspace: ProblemWorkspace,
     residual = problem.G @ command - problem.target
     if workspace.order is not None:
         residual = residual[workspace.order]
-    return TaskValues._of_tasks(workspace.names, workspace.priorities, workspace.guidance_rows,
-                                guidance_tasks, residual)
+    return TaskValues._of_targets(workspace.names, workspace.priorities,
+                                  workspace.guidance_rows,
+                                  tuple([task.target for task in guidance_tasks]), residual)
 
 
 def _task_values(guidance_tasks, allocation_tasks, command: Array) -> TaskValues:

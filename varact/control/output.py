@@ -37,8 +37,8 @@ class TaskValues:
         Guidance targets and ``achieved - target``.
     """
 
-    __slots__ = ("_achieved", "_norms", "_target", "_tasks", "names", "priorities", "residuals",
-                 "rows")
+    __slots__ = ("_achieved", "_norms", "_target", "_targets", "names", "priorities",
+                 "residuals", "rows")
 
     def __init__(self, names: tuple[str, ...] = (), priorities: tuple[int, ...] = (),
                  rows: tuple[slice, ...] = (), target: Array = _EMPTY,
@@ -47,30 +47,31 @@ class TaskValues:
         self.priorities = priorities
         self.rows = rows
         self._target: Array | None = target
-        self._tasks: tuple[Any, ...] = ()
+        self._targets: tuple[Array, ...] = ()
         self.residuals = residuals
         self._achieved: Array | None = None
         self._norms: Array | None = None
 
     @classmethod
-    def _of_tasks(cls, names: tuple[str, ...], priorities: tuple[int, ...],
-                  rows: tuple[slice, ...], tasks: tuple[Any, ...],
-                  residuals: Array) -> TaskValues:
-        """Values whose ``target`` is stacked from the (immutable) guidance ``tasks`` when read.
+    def _of_targets(cls, names: tuple[str, ...], priorities: tuple[int, ...],
+                    rows: tuple[slice, ...], targets: tuple[Array, ...],
+                    residuals: Array) -> TaskValues:
+        """Values whose ``target`` is stacked from the tasks' ``targets`` arrays when read.
 
-        The control step's path: most steps nobody reads the targets.
+        The control step's path: most steps nobody reads the targets. The arrays must not be
+        written afterwards (the laws make new target arrays every step).
         """
         values = cls(names, priorities, rows, _EMPTY, residuals)
         values._target = None
-        values._tasks = tasks
+        values._targets = targets
         return values
 
     @property
     def target(self) -> Array:
         """Guidance targets (m,), the tasks' rows stacked in the guidance order."""
         if self._target is None:
-            self._target = np.concatenate([task.target for task in self._tasks])
-            self._tasks = ()
+            self._target = np.concatenate(self._targets)
+            self._targets = ()
         return self._target
 
     def __len__(self) -> int:

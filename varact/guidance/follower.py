@@ -343,13 +343,18 @@ class PathFollower:
 
     def _step_tasks(self, t: float, state: NDArray[np.float64], values: list[float],
                     A: NDArray[np.float64], lower: NDArray[np.float64],
-                    upper: NDArray[np.float64]) -> TaskStack:
+                    upper: NDArray[np.float64], reuse: bool = False) -> TaskStack:
         """:meth:`tasks` for a caller that owns ``A`` and never changes it in place.
 
         The controller's per-step path: ``state`` is a checked float array (6,) and
         ``values`` its six floats, ``t`` a finite float, and ``A`` a read-only array the
         caller replaces (never writes) when the efficiencies change, so the same object means
         the same matrix and the decision is reused without comparing the entries.
+
+        ``reuse``: the caller keeps nothing of the stack beyond this step and reads only
+        ``tasks`` (name, S, target, priority, weight), ``errors``, ``finished`` and ``info``;
+        law C then refills the same stack and task objects (and its S rows) in place instead
+        of building new ones (the targets and ``info`` stay new arrays and dicts each step).
         """
         if self.s is None:
             self.reset(state)
@@ -357,11 +362,11 @@ class PathFollower:
         if decision is None or A is not self._decided_for:
             decision = self._decide(t, A, lower, upper)
             self._decided_for = A
-        return self._evaluate(t, state, values, A, lower, upper, decision)
+        return self._evaluate(t, state, values, A, lower, upper, decision, reuse)
 
     def _evaluate(self, t: float, state: ArrayLike, values: list[float] | None, A: ArrayLike,
                   lower: ArrayLike | None, upper: ArrayLike | None,
-                  decision: LawDecision) -> TaskStack:
+                  decision: LawDecision, reuse: bool = False) -> TaskStack:
         """Evaluate the law of ``decision`` at ``state`` (the rest of :meth:`tasks`).
 
         ``values``: the state as six checked floats (and ``t`` a checked float), or None when
@@ -391,7 +396,8 @@ class PathFollower:
                 t = as_finite_float("t", t)
                 values = unpack_state(state)
             x, y, theta_m, u, v, r = values
-            return law_c._tasks(t, x, y, theta_m, u, v, r, self.s, decision.orientation)
+            return law_c._tasks(t, x, y, theta_m, u, v, r, self.s, decision.orientation,
+                                reuse)
         if decision.law == "C'":
             self._hold_heading = None
             if values is None:

@@ -24,9 +24,10 @@ positive by construction.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_nonnegative, check_positive
 from varact.errors import GuidanceError, ValidationError
@@ -41,7 +42,7 @@ from varact.guidance.orientation import (
 )
 from varact.guidance.speed import SpeedReference, as_speed_reference
 from varact.guidance.tasks import Task, TaskStack
-from varact.guidance.virtual_target import VirtualTarget
+from varact.guidance.virtual_target import PathErrors, VirtualTarget
 
 __all__ = ["LawC"]
 
@@ -120,6 +121,8 @@ class LawC:
             raise ValidationError("weights", "three positive weights (speed, course, orientation)",
                                   weights)
         self.weights = tuple(check_positive(f"weights[{i}]", w) for i, w in enumerate(weights))
+        #: the stacks :meth:`_tasks` refills in place (``reuse=True``), by number of tasks
+        self._reused: dict[int, tuple[TaskStack, NDArray[np.float64], tuple[dict, ...]]] = {}
 
     def tasks(self, t: float, state: ArrayLike, s: float, orientation: bool = True) -> TaskStack:
         """Evaluate the law.
@@ -146,8 +149,13 @@ class LawC:
         return self._tasks(t, x, y, theta_m, u, v, r, s, orientation)
 
     def _tasks(self, t: float, x: float, y: float, theta_m: float, u: float, v: float,
-               r: float, s: float, orientation: bool = True) -> TaskStack:
-        """:meth:`tasks` from a checked time and state (floats): the per-step path."""
+               r: float, s: float, orientation: bool = True, reuse: bool = False) -> TaskStack:
+        """:meth:`tasks` from a checked time and state (floats): the per-step path.
+
+        ``reuse``: refill this law's own stack, task objects and S rows in place (for a caller
+        that keeps nothing of the stack beyond the step, :meth:`PathFollower._step_tasks`);
+        the targets are a new array and ``info`` a new dict either way.
+        """
         errors = self.target._errors(x, y, theta_m, u, v, s)
         (_, _, _, theta_c, kappa, dkappa, _, y1, nu, beta, psi, s_dot, s1_dot, y1_dot,
          at_end) = errors
@@ -215,6 +223,8 @@ class LawC:
         cb = math.cos(beta)
         sb = math.sin(beta)
         w_speed, w_course, w_orient = self.weights
+        if reuse:
+            return self._refill(targets, cb, sb, errors, at_end, info)
         speed_task = _new(Task)
         speed_task.__dict__.update(name="speed", S=np.array([[cb, sb, 0.0]]),
                                    target=targets[0:1], priority=1, weight=w_speed)
@@ -231,6 +241,46 @@ class LawC:
         stack = _new(TaskStack)
         stack.__dict__.update(tasks=tasks, law=self.name, errors=errors,
                               finished=at_end and self.target.end == "stop", info=info)
+        return stack
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_reused"] = {}  # its task rows are views of one array: rebuilt at next use
+        return state
+
+    def _refill(self, targets: NDArray[np.float64], cb: float, sb: float, errors: PathErrors,
+                at_end: bool, info: dict[str, float]) -> TaskStack:
+        """The reused stack of :meth:`_tasks` (``reuse=True``), refilled for this step."""
+        count = targets.size
+        parts = self._reused.get(count)
+        if parts is None:
+            rows = np.zeros((2, 3))
+            tasks = tuple(Task._unchecked(name, S, targets[i:i + 1], priority, 1.0)
+                          for i, (name, S, priority) in enumerate(
+                              (("speed", rows[0:1], 1), ("course", rows[1:2], 1),
+                               ("orientation", _YAW_ROW, 2))[:count]))
+            stack = TaskStack._unchecked(tasks, self.name, errors, False, info)
+            parts = self._reused[count] = (stack, rows.reshape(-1),
+                                           tuple(task.__dict__ for task in tasks))
+        stack, flat, fields = parts
+        flat[0] = cb
+        flat[1] = sb
+        flat[3] = -sb
+        flat[4] = cb
+        weights = self.weights
+        speed, course = fields[0], fields[1]
+        speed["target"] = targets[0:1]
+        speed["weight"] = weights[0]
+        course["target"] = targets[1:2]
+        course["weight"] = weights[1]
+        if count == 3:
+            orientation = fields[2]
+            orientation["target"] = targets[2:3]
+            orientation["weight"] = weights[2]
+        record = stack.__dict__
+        record["errors"] = errors
+        record["finished"] = at_end and self.target.end == "stop"
+        record["info"] = info
         return stack
 
     def __repr__(self) -> str:
