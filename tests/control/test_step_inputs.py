@@ -83,3 +83,29 @@ def test_values_kept_from_earlier_steps_do_not_change_with_later_steps():
         # the records path builds its problem anew: the same numbers up to round-off
         np.testing.assert_allclose(values.residuals, residuals, rtol=0, atol=1e-12)
         np.testing.assert_allclose(forces, forces_ref, rtol=0, atol=1e-12)
+
+
+def test_a_model_with_a_float_twin_of_its_bias_gives_the_same_forces():
+    """With ``bias_terms`` defined next to ``bias`` the step uses it (the plant's rule)."""
+    calls = []
+    model = crab3().dynamics
+
+    class Twin(type(model)):
+        def bias(self, state):
+            return super().bias(state)
+
+        def bias_terms(self, u, v, r):
+            calls.append((u, v, r))
+            return tuple(super().bias(np.array([0.0, 0.0, 0.0, u, v, r])).tolist())
+
+    twin = Twin.__new__(Twin)
+    twin.__dict__.update(model.__dict__)
+    vehicle = crab3()
+    vehicle.dynamics = twin
+    with_twin = Controller(vehicle, PathFollower(Circle((0.0, 0.0), 10.0), twin), "qp")
+    plain = Controller(crab3(), PathFollower(Circle((0.0, 0.0), 10.0), model), "qp")
+    state = np.array([-4.0, -12.0, 0.3, 0.5, 0.2, 0.1])
+    for k in range(5):
+        assert np.array_equal(with_twin.step(0.01 * k, state).forces,
+                              plain.step(0.01 * k, state).forces)
+    assert calls == [(0.5, 0.2, 0.1)] * 5

@@ -33,6 +33,7 @@ from varact.control.output import ControlOutput, StepTimings, TaskValues
 from varact.control.workspace import ProblemWorkspace, structure_of
 from varact.errors import GuidanceError, ValidationError
 from varact.guidance import LawC, LawCPrime, PathFollower
+from varact.guidance._state import has_bias_terms
 from varact.guidance.paths import Path
 
 __all__ = ["Controller", "as_allocator", "as_follower"]
@@ -182,6 +183,7 @@ class Controller:
         self.thruster_names = list(getattr(vehicle, "thruster_names",
                                            [f"T{i}" for i in range(n)]))
         self.dynamics = dynamics
+        self._bias_terms = has_bias_terms(dynamics)
         self.follower = as_follower(guidance, dynamics, law)
         self.allocator = as_allocator(allocator, allocator_options)
         self.allocator_name = getattr(self.allocator, "name", str(allocator))
@@ -301,11 +303,11 @@ class Controller:
         if not (type(t) is float and math.isfinite(t)):
             t = as_finite_float("t", t)
         if type(state) is np.ndarray and state.dtype is _FLOAT and state.shape == (6,):
-            values = state.tolist()
-            if not math.isfinite(sum(values)):
-                state, values = _checked_state(state)
+            floats = state.tolist()
+            if not math.isfinite(sum(floats)):
+                state, floats = _checked_state(state)
         else:
-            state, values = _checked_state(state)
+            state, floats = _checked_state(state)
         d = efficiency_estimate
         if d is None or type(d) is not np.ndarray or d.dtype is not _FLOAT \
                 or (key := d.tobytes()) != self._d_key or d.shape != self._shape:
@@ -317,7 +319,7 @@ class Controller:
         if follower.s is None:
             follower.reset(state, self._initial_s)
         try:
-            stack = follower._step_tasks(t, state, values, A, self.lower, self.upper,
+            stack = follower._step_tasks(t, state, floats, A, self.lower, self.upper,
                                          self._reuse)
         except GuidanceError as error:
             return self._guidance_failed(started, str(error))
@@ -330,7 +332,10 @@ class Controller:
         message = ""
         tasks = stack.tasks
         if tasks:
-            bias = self.dynamics.bias(state)
+            if self._bias_terms:  # the model's float twin of bias(state) (the plant's rule)
+                bias = np.array(self.dynamics.bias_terms(floats[3], floats[4], floats[5]))
+            else:
+                bias = self.dynamics.bias(state)
             workspace = None
             try:
                 if self._reuse:
@@ -429,7 +434,8 @@ def _stacked_task_values(guidance_tasks, workspace: ProblemWorkspace,
                          command: Array) -> TaskValues:
     """:func:`_task_values` from the workspace's stacked arrays (three array operations)."""
     problem = workspace.problem
-    residual = problem.G @ command - problem.target
+    residual = problem.G @ command
+    residual -= problem.target
     if workspace.order is not None:
         residual = residual[workspace.order]
     return TaskValues._of_targets(workspace.names, workspace.priorities,

@@ -16,6 +16,7 @@ Array = NDArray[np.float64]
 
 _EMPTY = np.zeros(0)
 _EMPTY.setflags(write=False)
+_new = object.__new__
 
 
 class TaskValues:
@@ -61,9 +62,15 @@ class TaskValues:
         The control step's path: most steps nobody reads the targets. The arrays must not be
         written afterwards (the laws make new target arrays every step).
         """
-        values = cls(names, priorities, rows, _EMPTY, residuals)
+        values = _new(cls)
+        values.names = names
+        values.priorities = priorities
+        values.rows = rows
         values._target = None
         values._targets = targets
+        values.residuals = residuals
+        values._achieved = None
+        values._norms = None
         return values
 
     @property
