@@ -28,7 +28,8 @@ Time varact's control step and allocators next to the bare QP solver, in one run
 
 Default (under a minute): the controller step (law C with orientation, qp, daqp), qp.allocate
 and hqp.allocate (two levels) on built problems, each with the bare DAQP solve of the same QP,
-then 60 s of crab3 in closed loop (qp with RK4, pinv-zeta with RK2). Medians and 99th
+the guidance part of the step for laws C, C' and vectoring and the law selector, then 60 s of
+crab3 in closed loop (qp with RK4, pinv-zeta with RK2). Medians and 99th
 percentiles in microseconds, ratios to the bare solve, and the targets.
 
 --full adds every allocator and QP backend on every problem shape (nominal, lost thruster,
