@@ -235,3 +235,28 @@ def test_a_float_twin_of_the_bias_gives_the_same_c_prime_and_vectoring_tasks():
             assert got.names == expected.names
             for task, other in zip(got, expected, strict=True):
                 np.testing.assert_allclose(task.target, other.target, rtol=1e-12, atol=1e-12)
+
+
+def test_a_law_subclass_overriding_tasks_is_used_by_the_controller_step():
+    from varact.guidance import LawC, VirtualTarget
+
+    class Slower(LawC):
+        def tasks(self, t, state, s, orientation=True):
+            stack = super().tasks(t, state, s, orientation)
+            return type(stack)(tuple(type(task)(task.name, task.S, 0.5 * task.target,
+                                                task.priority, task.weight)
+                                     for task in stack), stack.law, stack.errors,
+                               stack.finished, stack.info)
+
+    vehicle = crab3()
+    target = VirtualTarget(Circle((0.0, 0.0), 10.0))
+    plain = Controller(vehicle, LawC(target, orientation=FixedHeading(0.0)), "qp", records=True)
+    slower = Controller(vehicle, Slower(target, orientation=FixedHeading(0.0)), "qp",
+                        records=True)
+    state = np.array([-4.0, -12.0, 0.3, 0.5, 0.2, 0.1])
+    for controller in (plain, slower):
+        controller.reset(state)
+    a = plain.step(0.0, state).stack
+    b = slower.step(0.0, state).stack
+    for task, other in zip(a, b, strict=True):
+        assert np.array_equal(other.target, 0.5 * task.target)

@@ -61,6 +61,13 @@ def _check_finite(name: str, value: float) -> None:
         raise GuidanceError(f"task {name!r}: non-finite target {np.array([value])}")
 
 
+def _through_tasks(law: LawC, t: float, x: float, y: float, theta_m: float, u: float,
+                   v: float, r: float, s: float, orientation: bool = True,
+                   reuse: bool = False) -> TaskStack:
+    """``_tasks`` of a subclass that overrides ``tasks``: its own ``tasks``."""
+    return law.tasks(t, np.array([x, y, theta_m, u, v, r]), s, orientation)
+
+
 class LawC:
     """Law C of the source report (eq. 15) as a task stack.
 
@@ -146,7 +153,13 @@ class LawC:
         """
         t = as_finite_float("t", t)
         x, y, theta_m, u, v, r = unpack_state(state)
-        return self._tasks(t, x, y, theta_m, u, v, r, s, orientation)
+        return LawC._tasks(self, t, x, y, theta_m, u, v, r, s, orientation)
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A subclass that overrides :meth:`tasks` alone keeps it on the per-step path too."""
+        super().__init_subclass__(**kwargs)
+        if "tasks" in vars(cls) and "_tasks" not in vars(cls):
+            cls._tasks = _through_tasks  # type: ignore[method-assign]
 
     def _tasks(self, t: float, x: float, y: float, theta_m: float, u: float, v: float,
                r: float, s: float, orientation: bool = True, reuse: bool = False) -> TaskStack:

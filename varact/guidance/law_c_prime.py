@@ -187,6 +187,12 @@ def preferential_direction_factor(dynamics: object, forward_axis: float,
     return ForwardTurnModel(dynamics, forward_axis).factor(np.asarray(state, dtype=float))
 
 
+def _through_tasks(law: LawCPrime, t: float, values: tuple[float, ...] | list[float], s: float,
+                   A: ArrayLike | None) -> TaskStack:
+    """``_tasks`` of a subclass that overrides ``tasks``: its own ``tasks``."""
+    return law.tasks(t, np.array(values, dtype=float), s, A)
+
+
 class LawCPrime:
     """Law C' (eq. 29) as a task stack, for colinear thrusters along ``forward_axis``.
 
@@ -353,7 +359,13 @@ class LawCPrime:
             If the factor falls below ``factor_tolerance`` at this state.
         """
         t = as_finite_float("t", t)
-        return self._tasks(t, unpack_state(state), s, A)
+        return LawCPrime._tasks(self, t, unpack_state(state), s, A)
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A subclass that overrides :meth:`tasks` alone keeps it on the per-step path too."""
+        super().__init_subclass__(**kwargs)
+        if "tasks" in vars(cls) and "_tasks" not in vars(cls):
+            cls._tasks = _through_tasks  # type: ignore[method-assign]
 
     def _tasks(self, t: float, values: tuple[float, ...] | list[float], s: float,
                A: ArrayLike | None) -> TaskStack:

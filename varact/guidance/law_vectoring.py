@@ -65,6 +65,12 @@ _YAW_ROW = np.array([[0.0, 0.0, 1.0]])
 _YAW_ROW.setflags(write=False)
 
 
+def _through_tasks(law: LawVectoring, t: float, values: tuple[float, ...] | list[float], s: float,
+                   A: ArrayLike | None) -> TaskStack:
+    """``_tasks`` of a subclass that overrides ``tasks``: its own ``tasks``."""
+    return law.tasks(t, np.array(values, dtype=float), s, A)
+
+
 class LawVectoring:
     """Thrust vectoring by yaw for rank-2 actuation with one force axis (module docstring).
 
@@ -267,7 +273,13 @@ class LawVectoring:
             ``delta``, ``delta_dot``, ``e_v`` [m/s], ``aligned`` (False below ``min_force``).
         """
         t = as_finite_float("t", t)
-        return self._tasks(t, unpack_state(state), s, A)
+        return LawVectoring._tasks(self, t, unpack_state(state), s, A)
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A subclass that overrides :meth:`tasks` alone keeps it on the per-step path too."""
+        super().__init_subclass__(**kwargs)
+        if "tasks" in vars(cls) and "_tasks" not in vars(cls):
+            cls._tasks = _through_tasks  # type: ignore[method-assign]
 
     def _tasks(self, t: float, values: tuple[float, ...] | list[float], s: float,
                A: ArrayLike | None) -> TaskStack:
