@@ -2,6 +2,8 @@
 
 - :mod:`varact.bench.headline`: the control step, ``qp`` and ``hqp`` against the bare DAQP
   solve of the same QPs, in one run (the default table);
+- :mod:`varact.bench.guidance`: the guidance part of the step for laws C, C' and vectoring,
+  and the law selector;
 - :mod:`varact.bench.closed_loop`: wall time of 60 s closed-loop runs;
 - :mod:`varact.bench.allocation`: every allocator and QP backend on many problem shapes, with
   and without the problem build, next to qpsolvers / lsq_linear / numpy baselines (``--full``).
@@ -26,7 +28,8 @@ Time varact's control step and allocators next to the bare QP solver, in one run
 
 Default (under a minute): the controller step (law C with orientation, qp, daqp), qp.allocate
 and hqp.allocate (two levels) on built problems, each with the bare DAQP solve of the same QP,
-then 60 s of crab3 in closed loop (qp with RK4, pinv-zeta with RK2). Medians and 99th
+the guidance part of the step for laws C, C' and vectoring and the law selector, then 60 s of
+crab3 in closed loop (qp with RK4, pinv-zeta with RK2). Medians and 99th
 percentiles in microseconds, ratios to the bare solve, and the targets.
 
 --full adds every allocator and QP backend on every problem shape (nominal, lost thruster,
@@ -125,6 +128,11 @@ def run(args: argparse.Namespace) -> int:
           file=sys.stderr, flush=True)
     show("Control step and allocation vs the bare DAQP solve (same QPs, same run)",
          format_headline(headline(steps=args.steps, rounds=args.rounds)))
+    from varact.bench.guidance import format_guidance, guidance_benchmark
+
+    print("varact bench: guidance (each law and the selector)...", file=sys.stderr, flush=True)
+    show("Guidance per law (recorded closed loops replayed) and the selector",
+         format_guidance(guidance_benchmark(steps=args.steps, rounds=args.rounds)))
     if args.full:
         from varact.bench.allocation import DEFAULT_ALLOCATORS, benchmark, format_table
 

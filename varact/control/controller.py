@@ -33,6 +33,7 @@ from varact.control.output import ControlOutput, StepTimings, TaskValues
 from varact.control.workspace import ProblemWorkspace, structure_of
 from varact.errors import GuidanceError, ValidationError
 from varact.guidance import LawC, LawCPrime, PathFollower
+from varact.guidance._state import has_bias_terms
 from varact.guidance.paths import Path
 
 __all__ = ["Controller", "as_allocator", "as_follower"]
@@ -192,6 +193,7 @@ class Controller:
         if current_observer is not None:  # guidance and problem use the estimated current
             dynamics = current_observer.bind(dynamics)
         self.dynamics = dynamics
+        self._bias_terms = has_bias_terms(dynamics)
         self.follower = as_follower(guidance, dynamics, law)
         if current_observer is not None and self.follower.dynamics is not dynamics:
             raise ValidationError("guidance", "a follower built on current_observer.model",
@@ -218,6 +220,7 @@ class Controller:
                        and not isinstance(self.allocator, FunctionAllocator))
         self._ones = np.ones(n)
         self._ones.setflags(write=False)
+        self._shape = (n,)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -266,22 +269,24 @@ class Controller:
     def _check_inputs(self, state: ArrayLike, efficiency: ArrayLike | None
                       ) -> tuple[Array, Array, bytes]:
         """``state``, ``d`` and its key; a ``d`` equal to the last one is not checked again."""
-        if not (type(state) is np.ndarray and state.dtype == _FLOAT and state.shape == (6,)
-                and math.isfinite(state.sum())):
-            state = as_finite_array("state", state, (6,))
+        state, _ = _checked_state(state)
+        return (state, *self._check_efficiency(efficiency))
+
+    def _check_efficiency(self, efficiency: ArrayLike | None) -> tuple[Array, bytes]:
+        """``d`` and its key (its bytes); a ``d`` equal to the last one is not checked again."""
         if efficiency is None:
             efficiency = self._ones
-        if type(efficiency) is np.ndarray and efficiency.dtype == _FLOAT \
+        if type(efficiency) is np.ndarray and efficiency.dtype is _FLOAT \
                 and efficiency.shape == (self.n,):
             key = efficiency.tobytes()
             if key == self._d_key:
-                return state, efficiency, key
+                return efficiency, key
         d = as_finite_array("efficiency_estimate", efficiency, (self.n,))
         if d.min() < 0.0 or d.max() > 1.0:
             index = int(np.flatnonzero((d < 0) | (d > 1))[0])
             raise ValidationError(f"efficiency_estimate[{index}]", "a number in [0, 1]",
                                   float(d[index]))
-        return state, d, d.tobytes()
+        return d, d.tobytes()
 
     def _actuation(self, d: Array, key: bytes) -> Array:
         """``A = A' diag(d)``, recomputed only when ``d`` changes."""
@@ -311,15 +316,29 @@ class Controller:
             The forces to hold until the next step, and what produced them.
         """
         started = perf_counter()
-        state, d, key = self._check_inputs(state, efficiency_estimate)
+        if not (type(t) is float and math.isfinite(t)):
+            t = as_finite_float("t", t)
+        if type(state) is np.ndarray and state.dtype is _FLOAT and state.shape == (6,):
+            floats = state.tolist()
+            if not math.isfinite(sum(floats)):
+                state, floats = _checked_state(state)
+        else:
+            state, floats = _checked_state(state)
         if self.current_observer is not None:  # the last command, with the A it was made for
             self.current_observer.update(t, state, self._previous, self._A)
-        A = self._actuation(d, key)
+        d = efficiency_estimate
+        if d is None or type(d) is not np.ndarray or d.dtype is not _FLOAT \
+                or (key := d.tobytes()) != self._d_key or d.shape != self._shape:
+            d, key = self._check_efficiency(d)
+            A = self._actuation(d, key)
+        else:  # the same d as last step: the same A
+            A = self._A
         follower = self.follower
         if follower.s is None:
             follower.reset(state, self._initial_s)
         try:
-            stack = follower.tasks(t, state, A, self.lower, self.upper)
+            stack = follower._step_tasks(t, state, floats, A, self.lower, self.upper,
+                                         self._reuse)
         except GuidanceError as error:
             return self._guidance_failed(started, str(error))
         guided = perf_counter()
@@ -331,7 +350,10 @@ class Controller:
         message = ""
         tasks = stack.tasks
         if tasks:
-            bias = self.dynamics.bias(state)
+            if self._bias_terms:  # the model's float twin of bias(state) (the plant's rule)
+                bias = np.array(self.dynamics.bias_terms(floats[3], floats[4], floats[5]))
+            else:
+                bias = self.dynamics.bias(state)
             workspace = None
             try:
                 if self._reuse:
@@ -365,7 +387,10 @@ class Controller:
         finished = stack.finished
         reached = False
         if not finished:
-            reached = follower.advance(state, self.dt, stack.errors.s_dot)
+            s_dot = stack.errors.s_dot
+            if not math.isfinite(s_dot):
+                raise ValidationError("s_dot", "a finite number", s_dot)
+            reached = follower._advance(self.dt, s_dot)
         self._previous = command
         records = self.records
         ended = perf_counter()
@@ -413,16 +438,27 @@ class Controller:
                 f"{self.control_rate:g} Hz, s={self.s})")
 
 
+def _checked_state(state: ArrayLike) -> tuple[Array, list[float]]:
+    """The state as a finite float array (6,) and as six floats (ValidationError if not)."""
+    if type(state) is np.ndarray and state.dtype is _FLOAT and state.shape == (6,):
+        values = state.tolist()
+        if math.isfinite(sum(values)):
+            return state, values
+    state = as_finite_array("state", state, (6,))
+    return state, state.tolist()
+
+
 def _stacked_task_values(guidance_tasks, workspace: ProblemWorkspace,
                          command: Array) -> TaskValues:
     """:func:`_task_values` from the workspace's stacked arrays (three array operations)."""
     problem = workspace.problem
-    residual = problem.G @ command - problem.target
+    residual = problem.G @ command
+    residual -= problem.target
     if workspace.order is not None:
         residual = residual[workspace.order]
-    target = np.concatenate([task.target for task in guidance_tasks])
-    return TaskValues(workspace.names, workspace.priorities, workspace.guidance_rows, target,
-                      residual)
+    return TaskValues._of_targets(workspace.names, workspace.priorities,
+                                  workspace.guidance_rows,
+                                  tuple([task.target for task in guidance_tasks]), residual)
 
 
 def _task_values(guidance_tasks, allocation_tasks, command: Array) -> TaskValues:

@@ -16,6 +16,7 @@ Array = NDArray[np.float64]
 
 _EMPTY = np.zeros(0)
 _EMPTY.setflags(write=False)
+_new = object.__new__
 
 
 class TaskValues:
@@ -37,7 +38,8 @@ class TaskValues:
         Guidance targets and ``achieved - target``.
     """
 
-    __slots__ = ("_achieved", "_norms", "names", "priorities", "residuals", "rows", "target")
+    __slots__ = ("_achieved", "_norms", "_target", "_targets", "names", "priorities",
+                 "residuals", "rows")
 
     def __init__(self, names: tuple[str, ...] = (), priorities: tuple[int, ...] = (),
                  rows: tuple[slice, ...] = (), target: Array = _EMPTY,
@@ -45,10 +47,39 @@ class TaskValues:
         self.names = names
         self.priorities = priorities
         self.rows = rows
-        self.target = target
+        self._target: Array | None = target
+        self._targets: tuple[Array, ...] = ()
         self.residuals = residuals
         self._achieved: Array | None = None
         self._norms: Array | None = None
+
+    @classmethod
+    def _of_targets(cls, names: tuple[str, ...], priorities: tuple[int, ...],
+                    rows: tuple[slice, ...], targets: tuple[Array, ...],
+                    residuals: Array) -> TaskValues:
+        """Values whose ``target`` is stacked from the tasks' ``targets`` arrays when read.
+
+        The control step's path: most steps nobody reads the targets. The arrays must not be
+        written afterwards (the laws make new target arrays every step).
+        """
+        values = _new(cls)
+        values.names = names
+        values.priorities = priorities
+        values.rows = rows
+        values._target = None
+        values._targets = targets
+        values.residuals = residuals
+        values._achieved = None
+        values._norms = None
+        return values
+
+    @property
+    def target(self) -> Array:
+        """Guidance targets (m,), the tasks' rows stacked in the guidance order."""
+        if self._target is None:
+            self._target = np.concatenate(self._targets)
+            self._targets = ()
+        return self._target
 
     def __len__(self) -> int:
         return len(self.names)

@@ -11,11 +11,37 @@ from varact._validation import as_finite_array
 
 __all__ = ["unpack_state"]
 
+_FLOAT = np.dtype(np.float64)
+
 
 def unpack_state(state: ArrayLike) -> tuple[float, float, float, float, float, float]:
     """Return ``(x, y, theta_m, u, v, r)`` as floats, raising a ValueError on bad input."""
-    if isinstance(state, np.ndarray) and state.shape == (6,):
-        values = state.tolist()
-        if all(math.isfinite(value) for value in values):
-            return tuple(float(value) for value in values)  # type: ignore[return-value]
+    if isinstance(state, np.ndarray) and state.shape == (6,) and state.dtype == _FLOAT:
+        values = state.tolist()  # Python floats
+        if math.isfinite(sum(values)):
+            return tuple(values)  # type: ignore[return-value]
     return tuple(as_finite_array("state", state, (6,)).tolist())  # type: ignore[return-value]
+
+
+def has_bias_terms(dynamics: object) -> bool:
+    """Whether ``dynamics`` has a float twin ``bias_terms(u, v, r)`` of its ``bias(state)``.
+
+    Only when the class that defines ``bias`` defines ``bias_terms`` too (a subclass that
+    overrides ``bias`` alone is called through ``bias``), as the plant's derivative does.
+    """
+    for klass in type(dynamics).__mro__:
+        if "bias" in vars(klass):
+            return "bias_terms" in vars(klass)
+    return False
+
+
+def bias_values(dynamics: object, twin: bool, values: tuple[float, ...] | list[float],
+                state: np.ndarray) -> tuple[float, ...] | list[float]:
+    """The model's bias ``n`` at the state, as three floats.
+
+    Through ``bias_terms`` when ``twin`` (see :func:`has_bias_terms`), else ``bias(state)``;
+    ``values`` and ``state`` are the state as six floats and as an array (6,).
+    """
+    if twin:
+        return dynamics.bias_terms(values[3], values[4], values[5])  # type: ignore[attr-defined]
+    return np.asarray(dynamics.bias(state), dtype=float).tolist()  # type: ignore[attr-defined]

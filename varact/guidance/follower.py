@@ -55,6 +55,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_positive
 from varact.errors import LawUnavailableError, ValidationError
+from varact.guidance._state import unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import wrap_angle
 from varact.guidance.law_c import LawC
@@ -166,6 +167,11 @@ class PathFollower:
             if not isinstance(prime, LawCPrime):
                 raise LawUnavailableError(prime)
         self._last_A: NDArray[np.float64] | None = None
+        self._decided_for: NDArray[np.float64] | None = None
+        self._authority_of: LawDecision | None = None
+        self._turning_of: LawDecision | None = None
+        self._turning: LawCPrime | LawVectoring | None = None
+        self._authority = 0.0
         self._last_reason = ""
         self.thruster_names = None if thruster_names is None else list(thruster_names)
         self._vectoring_options = dict(vectoring_options or {})
@@ -219,7 +225,9 @@ class PathFollower:
         self.events.clear()
         self._mode = None
         self._last_A = None
+        self._decided_for = None
         self.decision = None
+        self._turning_of = None
         self._hold_heading = None
         return self.s
 
@@ -306,6 +314,7 @@ class PathFollower:
     def _decide(self, t: float, A: ArrayLike, lower: ArrayLike | None,
                 upper: ArrayLike | None) -> LawDecision:
         """The selector's decision, or the forced law; reused while A does not change."""
+        self._decided_for = None
         matrix = np.asarray(A, dtype=float)
         if self.decision is not None and self._last_A is not None \
                 and matrix.shape == self._last_A.shape and np.array_equal(matrix, self._last_A):
@@ -330,24 +339,75 @@ class PathFollower:
         if self.s is None:
             self.reset(state)
         decision = self._decide(t, A, lower, upper)
+        return self._evaluate(t, state, None, A, lower, upper, decision)
+
+    def _step_tasks(self, t: float, state: NDArray[np.float64], values: list[float],
+                    A: NDArray[np.float64], lower: NDArray[np.float64],
+                    upper: NDArray[np.float64], reuse: bool = False) -> TaskStack:
+        """:meth:`tasks` for a caller that owns ``A`` and never changes it in place.
+
+        The controller's per-step path: ``state`` is a checked float array (6,) and
+        ``values`` its six floats, ``t`` a finite float, and ``A`` a read-only array the
+        caller replaces (never writes) when the efficiencies change, so the same object means
+        the same matrix and the decision is reused without comparing the entries.
+
+        ``reuse``: the caller keeps nothing of the stack beyond this step and reads only
+        ``tasks`` (name, S, target, priority, weight), ``errors``, ``finished`` and ``info``;
+        law C then refills the same stack and task objects (and its S rows) in place instead
+        of building new ones (the targets and ``info`` stay new arrays and dicts each step).
+        """
+        if self.s is None:
+            self.reset(state)
+        decision = self.decision
+        if decision is None or A is not self._decided_for:
+            decision = self._decide(t, A, lower, upper)
+            self._decided_for = A
+        return self._evaluate(t, state, values, A, lower, upper, decision, reuse)
+
+    def _evaluate(self, t: float, state: ArrayLike, values: list[float] | None, A: ArrayLike,
+                  lower: ArrayLike | None, upper: ArrayLike | None,
+                  decision: LawDecision, reuse: bool = False) -> TaskStack:
+        """Evaluate the law of ``decision`` at ``state`` (the rest of :meth:`tasks`).
+
+        ``values``: the state as six checked floats (and ``t`` a checked float), or None when
+        they still have to be checked.
+        """
         if self.unified and self.law == "auto" and decision.law != "none":
-            lam = self.lateral_authority = self.authority(decision.measures)
+            if decision is self._authority_of:
+                lam = self.lateral_authority = self._authority
+            else:
+                lam = self.lateral_authority = self.authority(decision.measures)
+                self._authority_of, self._authority = decision, lam
             if 1e-3 < lam < 0.999 and decision.measures.get("turn_spread", 0.0) > 1e-9:
                 self._hold_heading = None
-                return self._unified_tasks(t, state, A, lower, upper, decision)
+                if values is None:
+                    t = as_finite_float("t", t)
+                    values = unpack_state(state)
+                return self._unified_tasks(t, values, A, lower, upper, decision)
             # at the ends the unified law is exactly one of the laws: the switched path below
         if decision.law == "C":
             self._hold_heading = None
-            with_orientation = decision.orientation and self.law_c.orientation is not None
-            self._record(t, "C+orientation" if with_orientation else "C", decision.reason)
-            return self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
+            law_c = self.law_c
+            mode = "C+orientation" if decision.orientation and law_c.orientation is not None \
+                else "C"
+            if mode != self._mode:
+                self._record(t, mode, decision.reason)
+            if values is None:
+                t = as_finite_float("t", t)
+                values = unpack_state(state)
+            x, y, theta_m, u, v, r = values
+            return law_c._tasks(t, x, y, theta_m, u, v, r, self.s, decision.orientation,
+                                reuse)
         if decision.law == "C'":
             self._hold_heading = None
+            if values is None:
+                t = as_finite_float("t", t)
+                values = unpack_state(state)
             if self.law != "vectoring":
                 law = self._law_c_prime(decision.forward_axis)
                 if isinstance(law, LawCPrime):
                     try:
-                        stack = law.tasks(t, state, self.s, A)
+                        stack = law._tasks(t, values, self.s, A)
                     except LawUnavailableError as error:
                         why = str(error)
                     else:
@@ -362,7 +422,7 @@ class PathFollower:
                 reason = decision.reason
             vectoring = self._law_vectoring(decision.forward_axis)
             self._record(t, "vectoring", reason)
-            return vectoring.tasks(t, state, self.s, A)
+            return vectoring._tasks(t, values, self.s, A)
         self._record(t, "none", decision.reason)
         return self.safe_stop(t, state, A, decision.reason)
 
@@ -404,8 +464,10 @@ class PathFollower:
             return law
         return self._law_vectoring(alpha)
 
-    def _unified_tasks(self, t: float, state: ArrayLike, A: ArrayLike, lower: ArrayLike | None,
-                       upper: ArrayLike | None, decision: LawDecision) -> TaskStack:
+    def _unified_tasks(self, t: float, values: tuple[float, ...] | list[float], A: ArrayLike,
+                       lower: ArrayLike | None, upper: ArrayLike | None,
+                       decision: LawDecision) -> TaskStack:
+        """The blended stack (module docstring) from a checked time and state (floats)."""
         matrix = np.asarray(A, dtype=float)
         lam = self.authority(decision.measures)
         self.lateral_authority = lam
@@ -413,22 +475,28 @@ class PathFollower:
         tasks: list[Task] = []
         info: dict[str, Any] = {"lambda": lam}
         base: TaskStack | None = None
+        make = Task._unchecked  # the laws' targets are checked already
         if c_factor > 1e-6:
-            stack_c = self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
+            stack_c = self.law_c._tasks(t, *values, self.s, decision.orientation)
             base = stack_c
             info.update(stack_c.info)
             for task in stack_c.tasks:
                 factor = c_factor if task.priority == 1 else 1.0
-                tasks.append(Task._trusted(task.name, task.S, task.target, task.priority,
-                                           task.weight * factor))
+                tasks.append(make(task.name, task.S, task.target, task.priority,
+                                  task.weight * factor))
         if turn_factor > 1e-6 and decision.law in ("C", "C'") and \
                 decision.measures.get("turn_spread", 0.0) > 1e-9:
-            turning = self._turning_law(matrix, lower, upper)
+            if self._turning_of is decision:  # same actuation: same law as last step
+                turning = self._turning
+            else:
+                turning = self._turning_law(matrix, lower, upper)
+                self._turning_of, self._turning = decision, turning
+            lateral = matrix if lam == 0.0 else None
             try:
-                stack_turn = turning.tasks(t, state, self.s, matrix if lam == 0.0 else None)
+                stack_turn = turning._tasks(t, values, self.s, lateral)
             except LawUnavailableError:  # C' lost its factor at this state: vectoring
                 turning = self._law_vectoring(turning.forward_axis)
-                stack_turn = turning.tasks(t, state, self.s, matrix if lam == 0.0 else None)
+                stack_turn = turning._tasks(t, values, self.s, lateral)
             if base is None:
                 base = stack_turn
                 info.update(stack_turn.info)
@@ -437,17 +505,18 @@ class PathFollower:
                 if task.priority == 0:
                     tasks.append(task)
                     continue
-                tasks.append(Task._trusted(f"turn-{task.name}", task.S, task.target,
-                                           task.priority, task.weight * turn_factor))
+                tasks.append(make(f"turn-{task.name}", task.S, task.target, task.priority,
+                                  task.weight * turn_factor))
         if base is None:  # rank 2 forces, no turning authority and lambda ~ 0: C anyway
-            base = self.law_c.tasks(t, state, self.s, orientation=decision.orientation)
+            base = self.law_c._tasks(t, *values, self.s, decision.orientation)
             tasks = list(base.tasks)
             info.update(base.info)
         info["lambda"] = lam
-        self._record(t, "unified", f"{decision.reason} (unified law: lateral authority "
-                                   f"{lam:.2f}, the path shared between the sideslip and "
-                                   f"the yaw)")
-        return TaskStack(tuple(tasks), "unified", base.errors, base.finished, info)
+        if self._mode != "unified":
+            self._record(t, "unified", f"{decision.reason} (unified law: lateral authority "
+                                       f"{lam:.2f}, the path shared between the sideslip and "
+                                       f"the yaw)")
+        return TaskStack._unchecked(tuple(tasks), "unified", base.errors, base.finished, info)
 
     def advance(self, state: ArrayLike, dt: float, s_dot: float | None = None) -> bool:
         """Move the target one control step ``dt`` [s] (explicit Euler at ``state``).
@@ -461,6 +530,14 @@ class PathFollower:
         if self.s is None:
             self.reset(state)
         self.s, reached = self.target.advance(state, self.s, dt, s_dot)
+        return reached
+
+    def _advance(self, dt: float, s_dot: float) -> bool:
+        """:meth:`advance` for the controller's per-step path.
+
+        ``dt`` > 0 checked, ``s`` set, ``s_dot`` this step's finite target speed.
+        """
+        self.s, reached = self.target._advance(self.s, dt, s_dot)
         return reached
 
     def __repr__(self) -> str:

@@ -24,24 +24,48 @@ positive by construction.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_nonnegative, check_positive
-from varact.errors import ValidationError
+from varact.errors import GuidanceError, ValidationError
 from varact.guidance._state import unpack_state
 from varact.guidance.approach import ApproachAngle
-from varact.guidance.frenet import target_acceleration, wrap_angle
-from varact.guidance.orientation import OrientationContext, OrientationTarget
+from varact.guidance.frenet import target_acceleration
+from varact.guidance.orientation import (
+    AlongPath,
+    FixedHeading,
+    OrientationContext,
+    OrientationTarget,
+)
 from varact.guidance.speed import SpeedReference, as_speed_reference
 from varact.guidance.tasks import Task, TaskStack
-from varact.guidance.virtual_target import VirtualTarget
+from varact.guidance.virtual_target import PathErrors, VirtualTarget
 
 __all__ = ["LawC"]
 
 _YAW_ROW = np.array([[0.0, 0.0, 1.0]])
 _YAW_ROW.setflags(write=False)
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+#: the laws' per-step path sets the fields of their frozen Task / TaskStack records directly
+#: (what :meth:`Task._unchecked` does), the targets checked finite on the scalars
+_new = object.__new__
+
+
+def _check_finite(name: str, value: float) -> None:
+    """Refuse a non-finite task target (what :meth:`Task._trusted` checks, on a scalar)."""
+    if not math.isfinite(value):
+        raise GuidanceError(f"task {name!r}: non-finite target {np.array([value])}")
+
+
+def _through_tasks(law: LawC, t: float, x: float, y: float, theta_m: float, u: float,
+                   v: float, r: float, s: float, orientation: bool = True,
+                   reuse: bool = False) -> TaskStack:
+    """``_tasks`` of a subclass that overrides ``tasks``: its own ``tasks``."""
+    return law.tasks(t, np.array([x, y, theta_m, u, v, r]), s, orientation)
 
 
 class LawC:
@@ -104,6 +128,8 @@ class LawC:
             raise ValidationError("weights", "three positive weights (speed, course, orientation)",
                                   weights)
         self.weights = tuple(check_positive(f"weights[{i}]", w) for i, w in enumerate(weights))
+        #: the stacks :meth:`_tasks` refills in place (``reuse=True``), by number of tasks
+        self._reused: dict[int, tuple[TaskStack, NDArray[np.float64], tuple[dict, ...]]] = {}
 
     def tasks(self, t: float, state: ArrayLike, s: float, orientation: bool = True) -> TaskStack:
         """Evaluate the law.
@@ -127,53 +153,148 @@ class LawC:
         """
         t = as_finite_float("t", t)
         x, y, theta_m, u, v, r = unpack_state(state)
-        errors = self.target.errors(state, s)
-        nu = errors.nu
-        delta, delta_dot, _ = self.approach.rates(errors.y1, errors.y1_dot)
-        if nu < self.min_speed or nu == 0.0:
-            beta = wrap_angle(errors.theta_c + delta - theta_m)
-            psi = delta
+        return LawC._tasks(self, t, x, y, theta_m, u, v, r, s, orientation)
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A subclass that overrides :meth:`tasks` alone keeps it on the per-step path too."""
+        super().__init_subclass__(**kwargs)
+        if "tasks" in vars(cls) and "_tasks" not in vars(cls):
+            cls._tasks = _through_tasks  # type: ignore[method-assign]
+
+    def _tasks(self, t: float, x: float, y: float, theta_m: float, u: float, v: float,
+               r: float, s: float, orientation: bool = True, reuse: bool = False) -> TaskStack:
+        """:meth:`tasks` from a checked time and state (floats): the per-step path.
+
+        ``reuse``: refill this law's own stack, task objects and S rows in place (for a caller
+        that keeps nothing of the stack beyond the step, :meth:`PathFollower._step_tasks`);
+        the targets are a new array and ``info`` a new dict either way.
+        """
+        errors = self.target._errors(x, y, theta_m, u, v, s)
+        (_, _, _, theta_c, kappa, dkappa, _, y1, nu, beta, psi, s_dot, s1_dot, y1_dot,
+         at_end) = errors
+        approach = self.approach
+        if type(approach) is ApproachAngle:  # ApproachAngle.rates, written out
+            k = approach.k_delta
+            tanh = math.tanh(k * y1)
+            delta = -approach.theta_a * tanh
+            delta_dot = -approach.theta_a * k * (1.0 - tanh * tanh) * y1_dot
         else:
-            beta = errors.beta
-            psi = errors.psi
-        nu_ref, nu_ref_dot, _ = self.speed(t)
+            delta, delta_dot, _ = approach.rates(y1, y1_dot)
+        if nu < self.min_speed or nu == 0.0:
+            beta = _PI - (_PI - (theta_c + delta - theta_m)) % _TWO_PI  # wrap_angle
+            psi = delta
+        speed = self.speed
+        if type(speed) is SpeedReference and speed.function is None:  # a constant reference
+            nu_ref, nu_ref_dot = speed.value, 0.0
+        else:
+            nu_ref, nu_ref_dot, _ = speed(t)
         nu_dot_d = nu_ref_dot + self.k_nu * (nu_ref - nu)
-        psi_dot_d = delta_dot + self.k_psi * wrap_angle(delta - psi)
-        theta_c_dot = errors.kappa * errors.s_dot
+        psi_dot_d = delta_dot + self.k_psi * (_PI - (_PI - (delta - psi)) % _TWO_PI)
+        theta_c_dot = kappa * s_dot
         beta_dot_d = psi_dot_d - r + theta_c_dot
-        cb = math.cos(beta)
-        sb = math.sin(beta)
-        w_speed, w_course, w_orient = self.weights
-        tasks = [
-            Task._trusted("speed", np.array([[cb, sb, 0.0]]), np.array([nu_dot_d]), 1, w_speed),
-            Task._trusted("course", np.array([[-sb, cb, 0.0]]), np.array([nu * beta_dot_d]), 1,
-                          w_course),
-        ]
+        course_target = nu * beta_dot_d
+        if not (math.isfinite(nu_dot_d) and math.isfinite(course_target)):
+            _check_finite("speed", nu_dot_d)
+            _check_finite("course", course_target)
         info: dict[str, float] = {
             "delta": delta, "delta_dot": delta_dot, "nu_ref": nu_ref,
             "nu_dot_d": nu_dot_d, "beta_dot_d": beta_dot_d, "psi_dot_d": psi_dot_d,
         }
-        if orientation and self.orientation is not None:
-            s_ddot = 0.0 if errors.at_end else target_acceleration(
-                nu, nu_dot_d, psi, psi_dot_d, errors.s1_dot, self.target.k_s)
-            theta_c_ddot = errors.dkappa * errors.s_dot ** 2 + errors.kappa * s_ddot
-            course = theta_m + beta
-            course_rate = r + beta_dot_d
-            cc, sc = math.cos(course), math.sin(course)
-            context = OrientationContext(
-                t, x, y, theta_m, r,
-                nu * cc, nu * sc,
-                nu_dot_d * cc - nu * course_rate * sc, nu_dot_d * sc + nu * course_rate * cc,
-                errors.theta_c, theta_c_dot, theta_c_ddot,
-            )
-            theta_d, theta_d_dot, theta_d_ddot = self.orientation.reference(context)
+        target = self.orientation
+        if orientation and target is not None:
+            kind = type(target)
+            if kind is FixedHeading:  # (heading, 0, 0): no context needed
+                theta_d, theta_d_dot, theta_d_ddot = target.heading, 0.0, 0.0
+            else:
+                s_ddot = 0.0 if at_end else target_acceleration(
+                    nu, nu_dot_d, psi, psi_dot_d, s1_dot, self.target.k_s)
+                theta_c_ddot = dkappa * s_dot ** 2 + kappa * s_ddot
+                if kind is AlongPath:  # the path heading (plus offset) and its rates
+                    theta_d = theta_c + target.offset
+                    theta_d_dot, theta_d_ddot = theta_c_dot, theta_c_ddot
+                else:
+                    course = theta_m + beta
+                    course_rate = r + beta_dot_d
+                    cc, sc = math.cos(course), math.sin(course)
+                    context = OrientationContext(
+                        t, x, y, theta_m, r,
+                        nu * cc, nu * sc,
+                        nu_dot_d * cc - nu * course_rate * sc,
+                        nu_dot_d * sc + nu * course_rate * cc,
+                        theta_c, theta_c_dot, theta_c_ddot,
+                    )
+                    theta_d, theta_d_dot, theta_d_ddot = target.reference(context)
             r_dot_d = (theta_d_ddot + self.k1 * (theta_d_dot - r)
-                       + self.k0 * wrap_angle(theta_d - theta_m))
-            tasks.append(Task._trusted("orientation", _YAW_ROW, np.array([r_dot_d]), 2, w_orient))
+                       + self.k0 * (_PI - (_PI - (theta_d - theta_m)) % _TWO_PI))
+            _check_finite("orientation", r_dot_d)
             info["theta_d"] = theta_d
             info["r_dot_d"] = r_dot_d
-        finished = errors.at_end and self.target.end == "stop"
-        return TaskStack(tuple(tasks), self.name, errors, finished, info)
+            targets = np.array([nu_dot_d, course_target, r_dot_d])
+        else:
+            targets = np.array([nu_dot_d, course_target])
+        # the tasks' targets are views of one new array (nothing writes to a task's arrays)
+        cb = math.cos(beta)
+        sb = math.sin(beta)
+        w_speed, w_course, w_orient = self.weights
+        if reuse:
+            return self._refill(targets, cb, sb, errors, at_end, info)
+        speed_task = _new(Task)
+        speed_task.__dict__.update(name="speed", S=np.array([[cb, sb, 0.0]]),
+                                   target=targets[0:1], priority=1, weight=w_speed)
+        course_task = _new(Task)
+        course_task.__dict__.update(name="course", S=np.array([[-sb, cb, 0.0]]),
+                                    target=targets[1:2], priority=1, weight=w_course)
+        if targets.size == 3:
+            orientation_task = _new(Task)
+            orientation_task.__dict__.update(name="orientation", S=_YAW_ROW,
+                                             target=targets[2:3], priority=2, weight=w_orient)
+            tasks: tuple[Task, ...] = (speed_task, course_task, orientation_task)
+        else:
+            tasks = (speed_task, course_task)
+        stack = _new(TaskStack)
+        stack.__dict__.update(tasks=tasks, law=self.name, errors=errors,
+                              finished=at_end and self.target.end == "stop", info=info)
+        return stack
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_reused"] = {}  # its task rows are views of one array: rebuilt at next use
+        return state
+
+    def _refill(self, targets: NDArray[np.float64], cb: float, sb: float, errors: PathErrors,
+                at_end: bool, info: dict[str, float]) -> TaskStack:
+        """The reused stack of :meth:`_tasks` (``reuse=True``), refilled for this step."""
+        count = targets.size
+        parts = self._reused.get(count)
+        if parts is None:
+            rows = np.zeros((2, 3))
+            tasks = tuple(Task._unchecked(name, S, targets[i:i + 1], priority, 1.0)
+                          for i, (name, S, priority) in enumerate(
+                              (("speed", rows[0:1], 1), ("course", rows[1:2], 1),
+                               ("orientation", _YAW_ROW, 2))[:count]))
+            stack = TaskStack._unchecked(tasks, self.name, errors, False, info)
+            parts = self._reused[count] = (stack, rows.reshape(-1),
+                                           tuple(task.__dict__ for task in tasks))
+        stack, flat, fields = parts
+        flat[0] = cb
+        flat[1] = sb
+        flat[3] = -sb
+        flat[4] = cb
+        weights = self.weights
+        speed, course = fields[0], fields[1]
+        speed["target"] = targets[0:1]
+        speed["weight"] = weights[0]
+        course["target"] = targets[1:2]
+        course["weight"] = weights[1]
+        if count == 3:
+            orientation = fields[2]
+            orientation["target"] = targets[2:3]
+            orientation["weight"] = weights[2]
+        record = stack.__dict__
+        record["errors"] = errors
+        record["finished"] = at_end and self.target.end == "stop"
+        record["info"] = info
+        return stack
 
     def __repr__(self) -> str:
         return (f"LawC({self.target!r}, speed={self.speed!r}, k_nu={self.k_nu:g}, "
