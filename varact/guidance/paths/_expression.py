@@ -15,13 +15,15 @@ from __future__ import annotations
 import ast
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from varact.errors import Described, ValidationError
 
-__all__ = ["MAX_CONSTANT", "MAX_DEPTH", "MAX_EXPONENT", "MAX_LENGTH", "compile_expression"]
+__all__ = ["MAX_CONSTANT", "MAX_DEPTH", "MAX_EXPONENT", "MAX_LENGTH", "CompiledExpression",
+           "compile_expression"]
 
 #: longest accepted expression [characters]
 MAX_LENGTH = 1000
@@ -40,6 +42,8 @@ _FUNCTIONS: dict[str, Callable[..., NDArray[np.float64]]] = {
     )
 }
 _CONSTANTS = {"pi": np.pi, "e": np.e}
+#: the only names an expression's code can reach (no builtins)
+_NAMESPACE = {"__builtins__": {}, **_FUNCTIONS, **_CONSTANTS}
 _ALLOWED = (
     ast.Expression, ast.BinOp, ast.UnaryOp, ast.Call, ast.Name, ast.Load, ast.Constant,
     ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.USub, ast.UAdd, ast.Mod,
@@ -94,7 +98,7 @@ class _FloatConstants(ast.NodeTransformer):
 
 def compile_expression(
     name: str, text: str, variable: str | tuple[str, ...] = "t"
-) -> Callable[..., NDArray[np.float64]]:
+) -> CompiledExpression:
     """Return a vectorised function of ``variable`` computing the expression ``text``.
 
     ``variable`` may be a tuple of names (e.g. ``("t", "x", "y")``): the function then takes
@@ -153,17 +157,34 @@ def compile_expression(
                                       f"{exponent:g}")
     tree = ast.fix_missing_locations(_FloatConstants().visit(tree))
     code = compile(tree, f"<{name}>", "eval")
-    namespace = {"__builtins__": {}, **_FUNCTIONS, **_CONSTANTS}
+    return CompiledExpression(name, text, variables, code)
 
-    if len(variables) == 1:
-        def function(t: NDArray[np.float64]) -> NDArray[np.float64]:
-            value = eval(code, namespace, {variables[0]: t})  # noqa: S307 - the AST is whitelisted
-            return np.broadcast_to(np.asarray(value, dtype=float), np.shape(t))
-    else:
-        def function(*values: NDArray[np.float64]) -> NDArray[np.float64]:  # type: ignore[misc]
-            value = eval(code, namespace,  # noqa: S307 - the AST is whitelisted
-                         dict(zip(variables, values, strict=True)))
-            return np.broadcast_to(np.asarray(value, dtype=float), np.broadcast(*values).shape)
 
-    function.__doc__ = f"{', '.join(variables)} -> {text}"
-    return function
+class CompiledExpression:
+    """A checked expression, callable on arrays; it pickles as its text (recompiled on load).
+
+    Built by :func:`compile_expression`. Called with one array per variable, it returns the
+    expression's value broadcast to their common shape, as floats.
+    """
+
+    __slots__ = ("_code", "name", "text", "variables")
+
+    def __init__(self, name: str, text: str, variables: tuple[str, ...], code: Any) -> None:
+        self.name, self.text, self.variables, self._code = name, text, variables, code
+
+    def __call__(self, *values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The expression at ``values`` (one per variable, in order)."""
+        if len(values) != len(self.variables):
+            raise TypeError(f"{self.name} takes {len(self.variables)} argument(s) "
+                            f"({', '.join(self.variables)}), got {len(values)}")
+        value = eval(self._code, _NAMESPACE,  # noqa: S307 - the AST is whitelisted
+                     dict(zip(self.variables, values, strict=True)))
+        shape = np.shape(values[0]) if len(values) == 1 else np.broadcast(*values).shape
+        return np.broadcast_to(np.asarray(value, dtype=float), shape)
+
+    def __reduce__(self) -> tuple[Any, tuple[str, str, tuple[str, ...]]]:
+        """Pickle as ``compile_expression(name, text, variables)`` (code objects do not pickle)."""
+        return compile_expression, (self.name, self.text, self.variables)
+
+    def __repr__(self) -> str:
+        return f"CompiledExpression({self.name!r}: {', '.join(self.variables)} -> {self.text!r})"
