@@ -37,7 +37,11 @@ def reference_loop(scenario, duration):
     """The closed loop composed by hand: states, commands and task targets per step."""
     vehicle = scenario.vehicle
     model = scenario.controller_dynamics  # the plant's, or the known-current model
-    follower = scenario.guidance()
+    # feedforward = "estimate": the model in the observer's estimated current
+    observer = scenario.environment.controller_options().get("current_observer")
+    if observer is not None:
+        model = observer.bind(model)
+    follower = scenario.guidance(model)
     allocator = allocation.get(scenario.allocator, **scenario.allocator_options)
     allocator.reset()
     dt = 1.0 / scenario.control_rate
@@ -54,13 +58,16 @@ def reference_loop(scenario, duration):
                              effort_linear=scenario.effort_linear)
     previous_command = np.zeros(n)
     previous_thrust = np.zeros(n)
+    previous_A = None
     states, commands, targets = [], [], []
     for k in range(steps):
         t = k * dt
         d_true = vehicle.efficiency(t, state)
         seen = vehicle.measured_state(t, state)  # what the controller reads (state noise)
         d_est = d_true if scenario.estimate is None else scenario.estimate(t, seen)
-        A = vehicle.geometry * d_est
+        if observer is not None:  # the last command, with the A it was allocated with
+            observer.update(t, seen, previous_command, previous_A)
+        A = previous_A = vehicle.geometry * d_est
         stack = follower.tasks(t, seen, A, vehicle.lower, vehicle.upper)
         if len(stack):
             problem = builder.build(stack, model.bias(seen), A, previous_command, d_est)
