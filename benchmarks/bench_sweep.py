@@ -1,18 +1,28 @@
 """Sweep throughput: the same short runs serially, in 2 local processes, on a Dask LocalCluster.
 
-    python benchmarks/bench_sweep.py [--runs 200] [--duration 2.0] [--output FILE.md]
+    python benchmarks/bench_sweep.py [--runs 200] [--duration 2.0] [--repeat 3]
+                                     [--dask-defaults] [--output FILE.md]
 
 Each executor runs the same sweep (crab3 on a circle, initial offset varied, ``--runs`` runs
-of ``--duration`` s at 50 Hz) into its own store. Reported per executor: elapsed wall time,
-runs per second, speed-up over serial, and the executor's dead time per run:
-``(elapsed x workers - sum of the runs' own wall times) / runs``, which is what the executor
-costs per run (start-up, pickling, scheduling, idle tail), and is less sensitive than the
-elapsed time to other load on the machine. The Dask overhead is the elapsed time against the
-local processes'. CPU per run is the CPU time of this process and all its descendants (the
-workers, the Dask scheduler and nannies) over the campaign, per run: what each executor costs
-in computing, whatever else the machine runs. The LocalCluster's start-up and its workers'
-first import of varact are timed apart (a long campaign pays them once). All stores must
-hold the same numbers.
+of ``--duration`` s at 50 Hz) into its own store; the trials are interleaved and the best
+of ``--repeat`` is kept per executor. Nothing else of the benchmark is alive while a row is
+timed: the Dask cluster is started for its own row and closed after it (an idle cluster
+alone takes a few % of the cores from the other rows).
+
+Start-up is timed apart, for both parallel executors: the LocalCluster's start and its
+workers' first runs (importing varact), and the local pool's start (forking its workers,
+their first run); a long campaign pays it once. The Dask row excludes it; the local
+processes' row includes its pool start (``run_unordered`` starts a pool per campaign), and
+the comparison of the two subtracts it ("vs local processes").
+
+Reported per executor: elapsed wall time, runs per second, speed-up over serial, the
+executor's dead time per run ``(elapsed x workers - sum of the runs' own wall times) /
+runs`` (what the executor costs per run: pickling, scheduling, idle tail), and the CPU time
+per run of this process and all its descendants (workers, Dask scheduler and nannies) over
+the campaign: what each executor costs in computing, whatever else the machine runs.
+``--dask-defaults`` adds a row for a LocalCluster with Dask's default worker settings (the
+statistical profiler on, frequent polls: see ``varact.sim.executors.LOCAL_CLUSTER_CONFIG``).
+All stores must hold the same numbers.
 """
 
 from __future__ import annotations
@@ -25,11 +35,13 @@ import tempfile
 import time
 from pathlib import Path
 
+import dask
+import dask.distributed  # noqa: F401 - registers the distributed.* settings
 import numpy as np
 import psutil
 
 from varact.sim.campaign import TIMING_METRICS
-from varact.sim.executors import dask_client
+from varact.sim.executors import LOCAL_CLUSTER_CONFIG, dask_client
 from varact.sim.output import write_text
 from varact.sim.store import load_store
 from varact.sim.sweep import parse_sweep
@@ -77,11 +89,51 @@ def timed(sweep, store: Path, **executor) -> dict:
             "cpu": cpu_seconds() - cpu, "frame": outcome.frame}
 
 
+def pool_start(workers: int, duration: float) -> float:
+    """Wall time [s] of a local pool's start: the same tiny sweep with and without the pool."""
+    tiny = make_sweep(workers, duration)
+    with tempfile.TemporaryDirectory() as folder:
+        run_sweep(tiny, Path(folder) / "serial.parquet")  # this process is warm
+        pooled = timed(tiny, Path(folder) / "pool.parquet", workers=workers)
+    return pooled["elapsed"] - pooled["work"] / workers
+
+
+@contextlib.contextmanager
+def dask_defaults_client(workers: int):
+    """A LocalCluster as :func:`dask_client` starts it, but with Dask's worker settings."""
+    from dask.distributed import Client, LocalCluster
+
+    with dask.config.set(DASK_DEFAULTS), \
+            LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                         dashboard_address=None) as cluster, Client(cluster) as client:
+        yield client
+
+
+def dask_row(sweep, store: Path, workers: int, defaults: bool = False) -> dict:
+    """Start a LocalCluster (as --local-cluster N), warm its workers, time the sweep."""
+    started = time.perf_counter()
+    with (dask_defaults_client(workers) if defaults
+          else dask_client(local_cluster=workers)) as client:
+        client.wait_for_workers(workers)
+        cluster = time.perf_counter() - started
+        started = time.perf_counter()  # the workers import varact on their first runs
+        timed(make_sweep(2 * workers, 0.1), store.with_suffix(".warm.parquet"),
+              scheduler=client)
+        warm = time.perf_counter() - started
+        row = timed(sweep, store, scheduler=client)
+    return {**row, "start": cluster + warm, "start_text": f"cluster {cluster:.1f} s + "
+            f"first runs {warm:.1f} s"}
+
+
 def same_numbers(a, b) -> bool:
     drop = ["wall_time", *[c for c in TIMING_METRICS if c in a.columns]]
     left = a.drop(columns=drop).sort_values("key").reset_index(drop=True)
     right = b.drop(columns=drop).sort_values("key").reset_index(drop=True)
     return left.equals(right)
+
+
+#: Dask's own values (its defaults, unless configured here) of what varact's LocalCluster sets
+DASK_DEFAULTS = {key: dask.config.get(key) for key in LOCAL_CLUSTER_CONFIG}
 
 
 def main() -> None:
@@ -91,34 +143,41 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--repeat", type=int, default=1,
                         help="trials per executor, interleaved; the best is reported")
+    parser.add_argument("--dask-defaults", action="store_true",
+                        help="add a LocalCluster row with Dask's default worker settings")
     parser.add_argument("--output", type=Path, help="also write the table (markdown) here")
     args = parser.parse_args()
     sweep = make_sweep(args.runs, args.duration)
     load_before = os.getloadavg()
-    rows = {}
-    names = ["serial", f"{args.workers} local processes",
-             f"Dask LocalCluster, {args.workers} workers"]
+    serial_name = "serial"
+    local_name = f"{args.workers} local processes"
+    dask_name = f"Dask LocalCluster, {args.workers} workers"
+    default_name = f"{dask_name}, Dask's default worker settings"
+    rows: dict[str, dict] = {}
+
+    def keep(name: str, row: dict) -> None:
+        if name not in rows or row["elapsed"] < rows[name]["elapsed"]:
+            rows[name] = row
+
     with tempfile.TemporaryDirectory() as folder:
         base = Path(folder)
-        started = time.perf_counter()
-        with dask_client(local_cluster=args.workers) as client:  # as --local-cluster N
-            cluster_start = time.perf_counter() - started
-            started = time.perf_counter()  # the workers import varact on their first runs
-            timed(make_sweep(2 * args.workers, 0.1), base / "warm-up.parquet",
-                  scheduler=client)
-            warm_up = time.perf_counter() - started
-            for trial in range(args.repeat):  # interleaved, best of the trials
-                options = [{}, {"workers": args.workers}, {"scheduler": client}]
-                for index, (name, executor) in enumerate(zip(names, options, strict=True)):
-                    row = timed(sweep, base / f"{trial}-{index}.parquet", **executor)
-                    if name not in rows or row["elapsed"] < rows[name]["elapsed"]:
-                        rows[name] = row
+        for trial in range(args.repeat):  # interleaved, best of the trials
+            keep(serial_name, timed(sweep, base / f"{trial}-serial.parquet"))
+            start = pool_start(args.workers, 0.1)
+            keep(local_name, {**timed(sweep, base / f"{trial}-local.parquet",
+                                      workers=args.workers),
+                              "start": start, "start_text": f"pool {start:.2f} s"})
+            keep(dask_name, dask_row(sweep, base / f"{trial}-dask.parquet", args.workers))
+            if args.dask_defaults:
+                keep(default_name, dask_row(sweep, base / f"{trial}-default.parquet",
+                                            args.workers, defaults=True))
         frames = [row["frame"] for row in rows.values()]
         assert all(same_numbers(frames[0], frame) for frame in frames[1:])
-        assert all(len(load_store(p)) == args.runs for p in base.glob("*-2.parquet"))
+        assert all(len(load_store(p)) == args.runs for p in base.glob("*-dask.parquet"))
     load_after = os.getloadavg()
-    serial = rows[names[0]]["elapsed"]
-    processes = rows[names[1]]["elapsed"]
+    serial = rows[serial_name]["elapsed"]
+    local = rows[local_name]
+    local_elapsed = local["elapsed"] - local["start"]  # both without their start-up
     lines = [
         f"# Sweep throughput: {args.runs} runs of {args.duration:g} s (crab3, circle, qp, "
         f"50 Hz), best of {args.repeat}",
@@ -127,22 +186,27 @@ def main() -> None:
         f"{load_after[0]:.1f} (other work on the machine slows every row).",
         "",
         "| executor | elapsed [s] | runs/s | speed-up vs serial | dead time per run [ms] | "
-        "elapsed vs local processes | CPU per run [ms] | CPU vs local processes |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        "elapsed vs local processes | CPU per run [ms] | CPU vs local processes | "
+        "start-up (not in elapsed) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
-    cpu_processes = rows[names[1]]["cpu"]
     for name, row in rows.items():
-        workers = 1 if name == "serial" else args.workers
+        workers = 1 if name == serial_name else args.workers
         dead = (row["elapsed"] * workers - row["work"]) / args.runs * 1e3
-        versus = "" if name == "serial" else f"{(row['elapsed'] / processes - 1) * 100:+.1f} %"
-        cpu_versus = "" if name == "serial" else f"{(row['cpu'] / cpu_processes - 1) * 100:+.1f} %"
+        parallel = name not in (serial_name, local_name)
+        versus = f"{(row['elapsed'] / local_elapsed - 1) * 100:+.1f} %" if parallel else ""
+        cpu_versus = (f"{(row['cpu'] / local['cpu'] - 1) * 100:+.1f} %"
+                      if parallel else "")
+        start = row.get("start_text", "")
+        if name == local_name:
+            start += " (in elapsed)"
         lines.append(f"| {name} | {row['elapsed']:.2f} | {args.runs / row['elapsed']:.1f} | "
                      f"{serial / row['elapsed']:.2f}x | {dead:.1f} | {versus} | "
-                     f"{row['cpu'] / args.runs * 1e3:.1f} | {cpu_versus} |")
-    lines += ["", f"Dask LocalCluster start-up {cluster_start:.1f} s, its workers' first runs "
-              f"(importing varact) {warm_up:.1f} s: not in the Dask row.",
-              f"Mean run wall time inside the executor: serial "
-              f"{rows['serial']['work'] / args.runs * 1e3:.0f} ms."]
+                     f"{row['cpu'] / args.runs * 1e3:.1f} | {cpu_versus} | {start} |")
+    lines += ["", "Elapsed vs local processes: against the local row without its pool "
+              f"start ({local_elapsed:.2f} s). Mean run wall time inside the executor: "
+              + ", ".join(f"{name} {row['work'] / args.runs * 1e3:.1f} ms"
+                          for name, row in rows.items()) + "."]
     text = "\n".join(lines) + "\n"
     print(text)
     if args.output:

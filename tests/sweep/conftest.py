@@ -68,6 +68,22 @@ def _comparable(frame):
     return rows.astype(object).where(rows.notna(), None).to_dict("records")
 
 
+@pytest.fixture(scope="session")
+def dask_client():
+    """A client of a LocalCluster as ``--local-cluster 2`` starts it, shared by the sweep
+    tests (it is slow to start, and its workers import varact on their first run). The
+    scheduler gives up on a task after 2 dead workers (``allowed-failures = 1``, default 3)
+    so that a run that kills every worker is given up quickly."""
+    dask = pytest.importorskip("dask")
+    pytest.importorskip("dask.distributed")
+    from varact.sim.executors import dask_client as start
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}), \
+            start(local_cluster=2) as client:
+        client.wait_for_workers(2)
+        yield client
+
+
 @pytest.fixture
 def write_sweep(tmp_path):
     """``write_sweep(sweep=GRID, scenario=SCENARIO, name=...)``: a sweep file in tmp_path."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -11,25 +12,16 @@ import pyarrow.parquet as pq
 import pytest
 
 from varact.errors import ValidationError
+from varact.sim import sweep_runner
+from varact.sim.campaign import parallel_map
 from varact.sim.executors import run_unordered
 from varact.sim.store import ResultStore, load_store, store_schema
-from varact.sim.sweep import load_sweep, resolve_runs
+from varact.sim.sweep import execute_run, load_sweep, resolve_runs
 from varact.sim.sweep_runner import run_sweep, sweep_schema
 
 
 def _store(tmp_path: Path, name: str) -> Path:
     return tmp_path / name / "runs.parquet"
-
-
-@pytest.fixture(scope="module")
-def dask_client():
-    """A client of a LocalCluster of 2 single-threaded worker processes (shared: it is slow
-    to start and its workers import varact on their first run)."""
-    distributed = pytest.importorskip("dask.distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
-        yield client
 
 
 def test_serial_processes_and_dask_store_the_same_rows(write_sweep, tmp_path, comparable,
@@ -179,9 +171,11 @@ def test_a_dask_worker_killed_mid_campaign_loses_nothing(write_sweep, tmp_path, 
 
     def progress(total):
         def tick(ok):
-            if killed:
+            # at a run's end (not after a guessed delay), kill a worker that is running one
+            busy = {address: tasks for address, tasks in client.processing().items()
+                    if tasks and address in pids}
+            if killed or not busy:
                 return
-            busy = {address: tasks for address, tasks in client.processing().items() if tasks}
             address = next(iter(busy))
             killed.update(address=address, tasks=len(busy[address]))
             os.kill(pids[address], signal.SIGKILL)  # as a pre-empted node would
@@ -192,3 +186,71 @@ def test_a_dask_worker_killed_mid_campaign_loses_nothing(write_sweep, tmp_path, 
     assert outcome.ran == 12 and outcome.failed == 0
     serial = run_sweep(sweep, _store(tmp_path, "serial"))
     assert comparable(load_store(_store(tmp_path, "killed"))) == comparable(serial.frame)
+
+
+@pytest.mark.slow
+def test_a_run_that_kills_every_dask_worker_is_stored_lost_and_the_others_finish(
+        write_sweep, tmp_path, comparable, dask_client, monkeypatch):
+    sweep = load_sweep(write_sweep())
+    runs = resolve_runs(sweep)
+    poison = runs[3].key
+
+    def dies_on_one_run(run):  # a closure: sent to the workers by value
+        if run.key == poison:
+            os._exit(3)  # as a segfault or an out-of-memory kill would, on every attempt
+        return execute_run(run)
+
+    monkeypatch.setattr(sweep_runner, "execute_run", dies_on_one_run)
+    client = dask_client
+    client.wait_for_workers(2)
+    # 2 runs per task: the task holding the poison run is lost with its neighbour; the two
+    # are run again one at a time, and only the poison run is given up
+    outcome = run_sweep(sweep, _store(tmp_path, "poison"), scheduler=client, batch=2)
+    assert (outcome.ran, outcome.failed) == (8, 1)
+    frame = load_store(_store(tmp_path, "poison")).set_index("key")
+    lost = frame.loc[poison]
+    assert lost["status"] == "lost"
+    assert lost["error"] == ("KilledWorker: the 2 workers that ran it all died "
+                             "(distributed.scheduler.allowed-failures = 1); the other runs "
+                             "went on")
+    assert pd.isna(lost["energy"]) and pd.isna(lost["wall_time"])
+    others = frame.drop(index=poison).reset_index()
+    assert set(others["status"]) == {"ok"}
+    monkeypatch.undo()
+    serial = run_sweep(sweep, _store(tmp_path, "serial")).frame
+    assert comparable(others) == comparable(serial[serial["key"] != poison])
+    # the same command with --retry-failed runs it again (and loses it again)
+    monkeypatch.setattr(sweep_runner, "execute_run", dies_on_one_run)
+    again = run_sweep(sweep, _store(tmp_path, "poison"), scheduler=client, retry_failed=True)
+    assert (again.skipped, again.ran, again.failed) == (7, 1, 1)
+
+
+def _gate_items(gate: str):
+    """A function for two items: "fast" returns at once, "gated" waits until ``gate`` exists
+    (at most 20 s) and says whether it was let through."""
+    def run(item: str) -> str:
+        if item == "fast":
+            return "fast"
+        deadline = time.monotonic() + 20.0
+        while not os.path.exists(gate):
+            if time.monotonic() > deadline:
+                return "never released"
+            time.sleep(0.005)
+        return "released"
+    return run
+
+
+def test_dask_results_are_reported_as_they_finish_not_at_the_end(tmp_path, dask_client):
+    # the second item finishes only after on_result has seen the first one: with results
+    # reported at the end (gather), it would wait in vain
+    gate = tmp_path / "gate"
+    seen: list[str] = []
+
+    def on_result(result: str) -> None:
+        seen.append(result)
+        gate.touch()
+
+    results = parallel_map(_gate_items(str(gate)), ["fast", "gated"], scheduler=dask_client,
+                           on_result=on_result)
+    assert results == ["fast", "released"]
+    assert seen == ["fast", "released"]

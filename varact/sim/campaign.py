@@ -370,8 +370,11 @@ def parallel_map(function: Callable[[_T], _R], items: Sequence[_T], *, workers: 
     are kept, and the unfinished items run again in a fresh pool, up to ``retries`` more
     times (default once). An item still lost after that becomes ``on_lost(item, lost)``
     (a :class:`LostWork` with the error and the attempts); without ``on_lost`` a
-    :class:`~varact.errors.VaractError` lists the lost items.
-    ``on_result(result)`` is called as each result comes back (for progress reporting).
+    :class:`~varact.errors.VaractError` lists the lost items. On Dask, one item per task,
+    the scheduler re-runs the task of a dead worker elsewhere (``retries`` does not apply:
+    ``distributed.scheduler.allowed-failures`` does); an item whose workers all died is lost.
+    ``on_result(result)`` is called as each result comes back, in completion order (for
+    progress reporting).
     """
     workers = _check_workers(workers)
     retries = _check_retries(retries)
@@ -380,34 +383,47 @@ def parallel_map(function: Callable[[_T], _R], items: Sequence[_T], *, workers: 
         if workers != 1:
             raise ValidationError("workers", "1 when a Dask scheduler is given (the cluster "
                                   "has its own workers)", workers)
-        return list(_notify(_dask_map(function, items, scheduler), on_result))
-    if workers == 1 or len(items) <= 1:
+        results = _dask_map(function, items, scheduler, on_result, on_lost)
+    elif workers == 1 or len(items) <= 1:
         return list(_notify(map(function, items), on_result))
-    results, _ = _local_map(function, items, workers, retries, on_result)
+    else:
+        results, _ = _local_map(function, items, workers, retries, on_result)
     lost = [i for i, result in enumerate(results) if isinstance(result, LostWork)]
     if lost and on_lost is None:
-        raise VaractError(f"{len(lost)} of {len(items)} items were lost to dead worker "
-                          f"processes (indices {lost}): {results[lost[0]].error}")
+        raise VaractError(f"{len(lost)} of {len(items)} items were lost to dead workers "
+                          f"(indices {lost}): {results[lost[0]].error}")
     return [on_lost(item, result) if isinstance(result, LostWork) else result  # type: ignore
             for item, result in zip(items, results, strict=True)]
 
 
-def _dask_map(function: Callable[[_T], _R], items: list[_T], scheduler: Any) -> list[_R]:
-    if hasattr(scheduler, "map") and hasattr(scheduler, "gather"):
-        futures = scheduler.map(function, items, pure=False)
-        return list(scheduler.gather(futures))
-    if not isinstance(scheduler, str) or not scheduler:
-        raise ValidationError("scheduler", "a Dask scheduler address (e.g. "
-                              "'tcp://127.0.0.1:8786') or a dask.distributed.Client", scheduler)
-    try:
-        from dask.distributed import Client
-    except ImportError as error:
-        raise ImportError(
-            "running a campaign on a Dask cluster needs dask.distributed, which is not "
-            "installed: pip install 'varact[dask]'") from error
-    with Client(scheduler) as client:
-        futures = client.map(function, items, pure=False)
-        return list(client.gather(futures))
+def _dask_map(function: Callable[[_T], _R], items: list[_T], scheduler: Any,
+              on_result: Callable[[_R], None] | None = None,
+              on_lost: Callable[[_T, LostWork], _R] | None = None) -> list[_R | LostWork]:
+    """Run ``items`` one per task on a Dask cluster; ``on_result`` as each one finishes.
+
+    A task whose workers all died (``KilledWorker``, after the scheduler's
+    ``allowed-failures`` re-runs) becomes ``on_lost(item, lost)`` (reported to
+    ``on_result`` like the others), or stays a :class:`LostWork` without ``on_lost``.
+    """
+    from varact.sim.executors import check_executor, dask_client, dask_outcomes
+
+    check_executor(scheduler=scheduler)
+    results: list[Any] = [None] * len(items)
+    if not items:
+        return results
+    with dask_client(scheduler) as client:
+        for position, result, failure, attempts in dask_outcomes(function, items, client,
+                                                                 batch=1):
+            if failure is not None:
+                lost = LostWork(failure, attempts)
+                if on_lost is None:
+                    results[position] = lost
+                    continue
+                result = on_lost(items[position], lost)
+            results[position] = result
+            if on_result is not None:
+                on_result(result)
+    return results
 
 
 def _lost_run(spec: RunSpec, lost: LostWork) -> CampaignRun:

@@ -13,13 +13,23 @@ Lost workers:
 - Dask: short items are grouped a few per task (``batch``). The scheduler re-runs the
   tasks of a worker that dies on another worker (up to
   ``distributed.scheduler.allowed-failures`` times, then the task fails with
-  ``KilledWorker``, which comes back as a failure).
+  ``KilledWorker``). The items of a batch that failed so are submitted again one per task
+  (once), so an item that kills every worker running it is lost alone: it comes back as a
+  failure naming the number of workers it took down, and the other items finish.
+
+Dask overhead. On a machine whose cores all run workers, whatever else a Dask process does
+is taken from the runs. A worker's event loop by default samples the running task's stack
+every 10 ms (its statistical profiler, which walks the whole Python stack of a run), checks
+its own latency every 20 ms and polls its memory every 100 ms; this costs ~5 % of a core
+per worker. A ``LocalCluster`` started here turns the profiler off and slows these polls
+(:data:`LOCAL_CLUSTER_CONFIG`); the workers of an existing cluster keep their own settings
+(``docs/sweeps.md`` shows how to set the same ones there).
 """
 
 from __future__ import annotations
 
 import contextlib
-import math
+from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -27,7 +37,8 @@ from typing import Any, TypeVar
 
 from varact.errors import ValidationError
 
-__all__ = ["EXECUTORS", "check_executor", "dask_client", "run_unordered"]
+__all__ = ["EXECUTORS", "LOCAL_CLUSTER_CONFIG", "check_executor", "dask_client",
+           "dask_outcomes", "run_unordered"]
 
 _T = TypeVar("_T")
 
@@ -40,6 +51,21 @@ POOL_RETRIES = 1
 MAX_BATCH = 4
 #: ... and at least this many tasks per worker thread (so the last tasks end together)
 BATCHES_PER_THREAD = 16
+
+#: Dask settings of a ``LocalCluster`` started by :func:`dask_client` (its workers inherit
+#: them): no statistical profiler, and the event-loop latency check, the system monitor and
+#: the memory monitor polled seldom (their defaults cost each worker ~5 % of a core, taken
+#: from the runs when every core runs a worker). ``worker-saturation = 1`` hands a
+#: single-threaded worker one task at a time (of a campaign of more than two tasks per
+#: thread): when a worker dies, the scheduler counts the death against every task it held
+#: (one step towards ``allowed-failures``), so it must hold only the one it was running.
+LOCAL_CLUSTER_CONFIG: dict[str, Any] = {
+    "distributed.scheduler.worker-saturation": 1.0,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 def _positive_int(name: str, value: Any) -> int:
@@ -74,7 +100,7 @@ def dask_client(scheduler: Any = None, local_cluster: int | None = None) -> Iter
     """A Dask client for ``scheduler`` (a Client, or an address), or for a new cluster.
 
     With ``local_cluster``, a ``LocalCluster`` of that many single-threaded worker processes
-    is started, and closed on exit.
+    is started with :data:`LOCAL_CLUSTER_CONFIG`, and closed on exit.
     """
     if scheduler is not None and hasattr(scheduler, "submit"):
         yield scheduler
@@ -90,9 +116,7 @@ def dask_client(scheduler: Any = None, local_cluster: int | None = None) -> Iter
         return
     import dask
 
-    # a worker holds a backlog of tasks (no idle round trip to the scheduler between runs);
-    # the tasks of a worker that dies are still re-run elsewhere
-    with dask.config.set({"distributed.scheduler.worker-saturation": math.inf}), \
+    with dask.config.set(LOCAL_CLUSTER_CONFIG), \
             LocalCluster(n_workers=local_cluster, threads_per_worker=1, processes=True,
                          dashboard_address=None) as cluster, Client(cluster) as client:
         yield client
@@ -140,30 +164,74 @@ def _run_batch(task: tuple[Callable[[_T], Any], Sequence[_T]]) -> list[Any]:
     return [function(item) for item in items]
 
 
-def _dask(function: Callable[[_T], Any], items: Sequence[_T], client: Any,
-          batch: int | None = None) -> Iterator[tuple[int, Any, str | None]]:
+def _killed_text(error: BaseException) -> str:
+    deaths = getattr(error, "allowed_failures", None)
+    told = "every worker that ran it died" if deaths is None else (
+        f"the {deaths + 1} workers that ran it all died "
+        f"(distributed.scheduler.allowed-failures = {deaths})")
+    return f"KilledWorker: {told}; the other runs went on"
+
+
+def dask_outcomes(function: Callable[[_T], Any], items: Sequence[_T], client: Any,
+                  batch: int | None = None) -> Iterator[tuple[int, Any, str | None, int]]:
+    """Run ``items`` on the cluster of ``client``; yield results as their tasks finish.
+
+    Yields ``(position, result or None, failure text or None, attempts)``. ``attempts`` is
+    how many workers died under the item (+1), as far as the client knows: 1 for an item
+    whose task finished, more for an item lost with ``KilledWorker``.
+
+    The items of a batch lost with ``KilledWorker`` are run again one at a time, each alone
+    in its task (the scheduler counts a death against every task waiting on the worker, so
+    two suspects side by side could take each other down).
+    """
     from dask.distributed import as_completed
 
     if batch is None:
         threads = sum(client.nthreads().values()) or 1
         batch = max(1, min(MAX_BATCH, len(items) // (BATCHES_PER_THREAD * threads)))
+    members: dict[Any, list[int]] = {}
+    suspects: deque[int] = deque()
+    suspect_keys: set[Any] = set()
+
+    def submit(groups: Sequence[Sequence[int]]) -> list[Any]:
+        futures = client.map(_run_batch, [(function, [items[i] for i in group])
+                                          for group in groups], pure=False)
+        for future, group in zip(futures, groups, strict=True):
+            members[future.key] = list(group)
+        return futures
+
+    def next_suspect() -> None:
+        if suspects and not suspect_keys:
+            (future,) = submit([[suspects.popleft()]])
+            suspect_keys.add(future.key)
+            remaining.add(future)
+            completed.add(future)
+
     starts = range(0, len(items), batch)
-    futures = client.map(_run_batch, [(function, items[i:i + batch]) for i in starts],
-                         pure=False)
-    first = {future.key: start for start, future in zip(starts, futures, strict=True)}
+    futures = submit([range(i, min(i + batch, len(items))) for i in starts])
     remaining = set(futures)
+    completed = as_completed(futures)
     try:
-        for future in as_completed(futures):
+        for future in completed:
             remaining.discard(future)
-            start = first[future.key]
-            if future.status == "error":
-                error = future.exception()
-                for position in range(start, min(start + batch, len(items))):
-                    yield position, None, f"{type(error).__name__}: {error}"
+            suspect_keys.discard(future.key)
+            group = members.pop(future.key)
+            if future.status != "error":
+                for position, result in zip(group, future.result(), strict=True):
+                    yield position, result, None, 1
             else:
-                for offset, result in enumerate(future.result()):
-                    yield start + offset, result, None
+                error = future.exception()
+                killed = type(error).__name__ == "KilledWorker"
+                if killed and len(group) > 1:
+                    suspects.extend(group)
+                elif killed:
+                    deaths = getattr(error, "allowed_failures", 0) + 1
+                    yield group[0], None, _killed_text(error), deaths
+                else:
+                    for position in group:
+                        yield position, None, f"{type(error).__name__}: {error}", 1
             future.release()
+            next_suspect()
     finally:
         if remaining:
             client.cancel(list(remaining))
@@ -206,4 +274,5 @@ def run_unordered(function: Callable[[_T], Any], items: Sequence[_T], *, workers
         if batch is not None:
             _positive_int("batch", batch)
         with dask_client(scheduler, local_cluster) as client:
-            yield from _dask(function, items, client, batch)
+            for position, result, failure, _ in dask_outcomes(function, items, client, batch):
+                yield position, result, failure
