@@ -3,7 +3,7 @@
 Columns: ``key`` (hash of the run's resolved scenario), ``run`` (index in the sweep),
 ``scenario``, ``allocator``, one column per swept key path (named by it, e.g.
 ``efficiency[0].time``), ``status`` (``"ok"``, ``"failed"``: the run raised, ``"lost"``: the
-worker running it died twice), ``error`` (text), ``wall_time`` [s] and one column per kept
+worker processes running it died on every attempt), ``error`` (text), ``wall_time`` [s] and one column per kept
 metric (numbers as float64, booleans as 0 / 1, "not applicable" as NaN; ``stopped`` as text).
 
 The file is rewritten whole and atomically (temporary file, then rename): a reader, or a
