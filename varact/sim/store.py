@@ -3,8 +3,9 @@
 Columns: ``key`` (hash of the run's resolved scenario), ``run`` (index in the sweep),
 ``scenario``, ``allocator``, one column per swept key path (named by it, e.g.
 ``efficiency[0].time``), ``status`` (``"ok"``, ``"failed"``: the run raised, ``"lost"``: the
-worker processes running it died on every attempt), ``error`` (text), ``wall_time`` [s] and one column per kept
-metric (numbers as float64, booleans as 0 / 1, "not applicable" as NaN; ``stopped`` as text).
+worker processes running it died on every attempt), ``error`` (text), ``wall_time`` [s] and
+one column per kept metric (numbers as float64, booleans as 0 / 1, "not applicable" as NaN;
+``stopped`` as text).
 
 The file is rewritten whole and atomically (temporary file, then rename): a reader, or a
 campaign killed at any moment, sees the previous complete file or the new one. Rows are
