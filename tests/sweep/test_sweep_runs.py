@@ -14,7 +14,7 @@ import pytest
 from varact.errors import ValidationError
 from varact.sim import sweep_runner
 from varact.sim.campaign import parallel_map
-from varact.sim.executors import run_unordered
+from varact.sim.executors import MAX_BATCH, batch_sizes, run_unordered
 from varact.sim.store import ResultStore, load_store, store_schema
 from varact.sim.sweep import execute_run, load_sweep, resolve_runs
 from varact.sim.sweep_runner import run_sweep, sweep_schema
@@ -254,3 +254,19 @@ def test_dask_results_are_reported_as_they_finish_not_at_the_end(tmp_path, dask_
                            on_result=on_result)
     assert results == ["fast", "released"]
     assert seen == ["fast", "released"]
+
+
+@pytest.mark.parametrize("count", [1, 3, 8, 12, 200, 1001])
+@pytest.mark.parametrize("threads", [1, 2, 16])
+def test_guided_batches_cover_every_item_and_shrink_to_single_items(count, threads):
+    sizes = batch_sizes(count, threads)
+    assert sum(sizes) == count and min(sizes) >= 1 and max(sizes) <= MAX_BATCH
+    assert sizes == sorted(sizes, reverse=True)  # large first, single items last
+    assert sizes[-1] == 1
+    # no task holds more than its share of what was left when it was sent
+    left = count
+    for size in sizes:
+        assert size == 1 or size <= left / (2 * threads)
+        left -= size
+    assert batch_sizes(count, threads, batch=3) == [3] * (count // 3) + [count % 3] * (
+        count % 3 > 0)

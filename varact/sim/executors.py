@@ -29,6 +29,7 @@ per worker. A ``LocalCluster`` started here turns the profiler off and slows the
 from __future__ import annotations
 
 import contextlib
+import itertools
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -37,8 +38,8 @@ from typing import Any, TypeVar
 
 from varact.errors import ValidationError
 
-__all__ = ["EXECUTORS", "LOCAL_CLUSTER_CONFIG", "check_executor", "dask_client",
-           "dask_outcomes", "run_unordered"]
+__all__ = ["EXECUTORS", "LOCAL_CLUSTER_CONFIG", "batch_sizes", "check_executor",
+           "dask_client", "dask_outcomes", "run_unordered"]
 
 _T = TypeVar("_T")
 
@@ -48,9 +49,10 @@ EXECUTORS = ("serial", "processes", "dask")
 #: how many times the local pool is rebuilt after a worker process died
 POOL_RETRIES = 1
 #: Dask: at most this many items per task ...
-MAX_BATCH = 4
-#: ... and at least this many tasks per worker thread (so the last tasks end together)
-BATCHES_PER_THREAD = 16
+MAX_BATCH = 8
+#: ... and a task takes at most 1 / (this x worker threads) of the items not yet sent, so
+#: the tasks shrink towards the end and the workers finish together
+TAIL_SHARE = 2
 
 #: Dask settings of a ``LocalCluster`` started by :func:`dask_client` (its workers inherit
 #: them): no statistical profiler, and the event-loop latency check, the system monitor and
@@ -164,6 +166,24 @@ def _run_batch(task: tuple[Callable[[_T], Any], Sequence[_T]]) -> list[Any]:
     return [function(item) for item in items]
 
 
+def batch_sizes(count: int, threads: int, batch: int | None = None) -> list[int]:
+    """Items per Dask task, in submission order, for ``count`` items on ``threads`` threads.
+
+    A fixed ``batch``; by default guided: each task takes ``remaining // (TAIL_SHARE x
+    threads)`` items, between 1 and :data:`MAX_BATCH`. Few tasks while much is left (each
+    task costs the scheduler and a worker a few ms), single items at the end (no worker
+    waits long for the last).
+    """
+    if batch is not None:
+        return [batch] * (count // batch) + ([count % batch] if count % batch else [])
+    sizes = []
+    while count > 0:
+        size = max(1, min(MAX_BATCH, count // (TAIL_SHARE * threads)))
+        sizes.append(size)
+        count -= size
+    return sizes
+
+
 def _killed_text(error: BaseException) -> str:
     deaths = getattr(error, "allowed_failures", None)
     told = "every worker that ran it died" if deaths is None else (
@@ -186,9 +206,7 @@ def dask_outcomes(function: Callable[[_T], Any], items: Sequence[_T], client: An
     """
     from dask.distributed import as_completed
 
-    if batch is None:
-        threads = sum(client.nthreads().values()) or 1
-        batch = max(1, min(MAX_BATCH, len(items) // (BATCHES_PER_THREAD * threads)))
+    threads = sum(client.nthreads().values()) or 1
     members: dict[Any, list[int]] = {}
     suspects: deque[int] = deque()
     suspect_keys: set[Any] = set()
@@ -207,8 +225,8 @@ def dask_outcomes(function: Callable[[_T], Any], items: Sequence[_T], client: An
             remaining.add(future)
             completed.add(future)
 
-    starts = range(0, len(items), batch)
-    futures = submit([range(i, min(i + batch, len(items))) for i in starts])
+    starts = list(itertools.accumulate(batch_sizes(len(items), threads, batch), initial=0))
+    futures = submit([range(start, end) for start, end in itertools.pairwise(starts)])
     remaining = set(futures)
     completed = as_completed(futures)
     try:
@@ -253,8 +271,8 @@ def run_unordered(function: Callable[[_T], Any], items: Sequence[_T], *, workers
     local_cluster
         Start a Dask ``LocalCluster`` of this many worker processes instead.
     batch
-        Dask only: items per task (default: up to :data:`MAX_BATCH`, keeping at least
-        :data:`BATCHES_PER_THREAD` tasks per worker thread). A task costs the scheduler a
+        Dask only: items per task (default: :func:`batch_sizes`, guided, up to
+        :data:`MAX_BATCH`). A task costs the scheduler a
         few milliseconds; batching short runs keeps that small against the runs.
 
     Yields
