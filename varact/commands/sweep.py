@@ -35,7 +35,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--local-cluster", type=int, metavar="N",
                         help="start a Dask LocalCluster of N worker processes")
     parser.add_argument("--batch", type=int, metavar="N",
-                        help="with Dask: runs per task (default: a few, by the number of runs)")
+                        help="with Dask: runs per task (default: up to 8, fewer towards the "
+                        "end)")
     parser.add_argument("--retry-failed", action="store_true",
                         help="run again the stored runs that failed or were lost")
     parser.add_argument("--force", action="store_true",
