@@ -46,3 +46,13 @@ def test_compare_all_shows_progress(tmp_path, capsys):
     assert status == 0
     runs = len(make_specs(None, ["qp"]))
     assert f"{runs}/{runs}" in err and "compare --all" in err
+
+
+def test_compare_all_on_a_dask_cluster_counts_every_run(tmp_path, capsys, dask_client):
+    status = main(["compare", "--all", "--allocators", "qp", "--duration", "0.1",
+                   "--no-figures", "--out", str(tmp_path), "--scheduler",
+                   dask_client.scheduler.address])
+    err = capsys.readouterr().err
+    assert status == 0
+    runs = len(make_specs(None, ["qp"]))
+    assert f"{runs}/{runs}" in err and "compare --all" in err

@@ -75,3 +75,15 @@ def test_a_terminated_campaign_keeps_its_finished_runs_and_finishes_on_the_next_
     assert 2 <= len(kept) < 8 and set(kept["status"]) == {"ok"}
     assert main(["sweep", str(path), "--out", str(out), "--no-figures", "--no-progress"]) == 0
     assert sorted(load_store(store)["run"]) == list(range(8))
+
+
+def test_the_same_command_on_a_running_cluster_stores_the_serial_rows(
+        write_sweep, tmp_path, comparable, dask_client, capsys):
+    path = write_sweep()
+    address = dask_client.scheduler.address  # as printed by a jobqueue or dask ssh cluster
+    assert main(["sweep", str(path), "--out", str(tmp_path / "dask"), "--scheduler", address,
+                 "--no-figures"]) == 0
+    assert "8/8" in capsys.readouterr().err
+    assert main(["sweep", str(path), "--out", str(tmp_path / "serial"), "--no-figures",
+                 "--no-progress"]) == 0
+    assert comparable(load_store(tmp_path / "dask")) == comparable(load_store(tmp_path / "serial"))
