@@ -225,6 +225,35 @@ def test_a_run_that_kills_every_dask_worker_is_stored_lost_and_the_others_finish
     assert (again.skipped, again.ran, again.failed) == (7, 1, 1)
 
 
+def _wait_for_gate(item: tuple[str, str]) -> str:
+    """("fast", gate) returns at once; ("gated", gate) waits until the file ``gate`` exists
+    (at most 20 s) and says whether it was let through."""
+    name, gate = item
+    if name == "fast":
+        return "fast"
+    deadline = time.monotonic() + 20.0
+    while not os.path.exists(gate):
+        if time.monotonic() > deadline:
+            return "never released"
+        time.sleep(0.005)
+    return "released"
+
+
+def test_local_results_are_reported_as_they_finish_not_in_order(tmp_path):
+    # the first item finishes only after on_result has seen the second one
+    gate = str(tmp_path / "gate")
+    seen: list[str] = []
+
+    def on_result(result: str) -> None:
+        seen.append(result)
+        Path(gate).touch()
+
+    results = parallel_map(_wait_for_gate, [("gated", gate), ("fast", gate)], workers=2,
+                           on_result=on_result)
+    assert results == ["released", "fast"]
+    assert seen == ["fast", "released"]
+
+
 def _gate_items(gate: str):
     """A function for two items: "fast" returns at once, "gated" waits until ``gate`` exists
     (at most 20 s) and says whether it was let through."""

@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -285,18 +285,18 @@ def _pool_round(function: Callable[[_T], _R], items: list[_T], workers: int,
     pool: the items it had not finished raise :class:`BrokenProcessPool`, while the results
     that were already done are kept.
     """
-    outcomes: list[_R | BaseException] = []
+    outcomes: list[Any] = [None] * len(items)
     with ProcessPoolExecutor(max_workers=min(workers, len(items))) as pool:
-        futures = [pool.submit(function, item) for item in items]
-        for future in futures:
+        futures = {pool.submit(function, item): index for index, item in enumerate(items)}
+        for future in as_completed(futures):  # report each result as soon as it is back
             try:
                 result = future.result()
             except BrokenProcessPool as error:
-                outcomes.append(error)
+                outcomes[futures[future]] = error
                 continue
             if on_result is not None:
                 on_result(result)
-            outcomes.append(result)
+            outcomes[futures[future]] = result
     return outcomes
 
 
