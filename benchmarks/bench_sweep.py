@@ -79,14 +79,29 @@ def cpu_seconds() -> float:
     return total
 
 
+#: ``--quiet-below``: the busy fraction [%] of the machine's CPUs to wait for before a row
+QUIET = {"below": None, "wait": 60.0}
+
+
+def wait_for_quiet() -> float:
+    """Wait (at most ``QUIET["wait"]`` s) until the CPUs are less busy than ``QUIET["below"]``
+    % over one second; return the busy % last seen (other work on the shared machine)."""
+    deadline = time.monotonic() + QUIET["wait"]
+    while True:
+        busy = psutil.cpu_percent(interval=1.0)
+        if QUIET["below"] is None or busy < QUIET["below"] or time.monotonic() > deadline:
+            return busy
+
+
 def timed(sweep, store: Path, **executor) -> dict:
+    busy = wait_for_quiet()
     cpu = cpu_seconds()
     started = time.perf_counter()
     outcome = run_sweep(sweep, store, **executor)
     elapsed = time.perf_counter() - started
     assert outcome.ran == outcome.total and outcome.failed == 0, outcome
     return {"elapsed": elapsed, "work": float(outcome.frame["wall_time"].sum()),
-            "cpu": cpu_seconds() - cpu, "frame": outcome.frame}
+            "cpu": cpu_seconds() - cpu, "frame": outcome.frame, "busy": busy}
 
 
 def pool_start(workers: int, duration: float) -> float:
@@ -117,8 +132,8 @@ def dask_row(sweep, store: Path, workers: int, defaults: bool = False) -> dict:
         client.wait_for_workers(workers)
         cluster = time.perf_counter() - started
         started = time.perf_counter()  # the workers import varact on their first runs
-        timed(make_sweep(2 * workers, 0.1), store.with_suffix(".warm.parquet"),
-              scheduler=client)
+        run_sweep(make_sweep(2 * workers, 0.1), store.with_suffix(".warm.parquet"),
+                  scheduler=client)
         warm = time.perf_counter() - started
         row = timed(sweep, store, scheduler=client)
     return {**row, "start": cluster + warm, "start_text": f"cluster {cluster:.1f} s + "
@@ -145,8 +160,12 @@ def main() -> None:
                         help="trials per executor, interleaved; the best is reported")
     parser.add_argument("--dask-defaults", action="store_true",
                         help="add a LocalCluster row with Dask's default worker settings")
+    parser.add_argument("--quiet-below", type=float, metavar="PERCENT",
+                        help="before each row, wait (up to 60 s) until the machine's CPUs are "
+                        "less busy than this over 1 s")
     parser.add_argument("--output", type=Path, help="also write the table (markdown) here")
     args = parser.parse_args()
+    QUIET["below"] = args.quiet_below
     sweep = make_sweep(args.runs, args.duration)
     load_before = os.getloadavg()
     serial_name = "serial"
@@ -187,8 +206,8 @@ def main() -> None:
         "",
         "| executor | elapsed [s] | runs/s | speed-up vs serial | dead time per run [ms] | "
         "elapsed vs local processes | CPU per run [ms] | CPU vs local processes | "
-        "start-up (not in elapsed) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---|",
+        "start-up (not in elapsed) | CPUs busy before [%] |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|",
     ]
     for name, row in rows.items():
         workers = 1 if name == serial_name else args.workers
@@ -202,7 +221,8 @@ def main() -> None:
             start += " (in elapsed)"
         lines.append(f"| {name} | {row['elapsed']:.2f} | {args.runs / row['elapsed']:.1f} | "
                      f"{serial / row['elapsed']:.2f}x | {dead:.1f} | {versus} | "
-                     f"{row['cpu'] / args.runs * 1e3:.1f} | {cpu_versus} | {start} |")
+                     f"{row['cpu'] / args.runs * 1e3:.1f} | {cpu_versus} | {start} | "
+                     f"{row['busy']:.0f} |")
     lines += ["", "Elapsed vs local processes: against the local row without its pool "
               f"start ({local_elapsed:.2f} s). Mean run wall time inside the executor: "
               + ", ".join(f"{name} {row['work'] / args.runs * 1e3:.1f} ms"
