@@ -31,6 +31,7 @@ import argparse
 import contextlib
 import os
 import resource
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -79,6 +80,14 @@ def cpu_seconds() -> float:
     return total
 
 
+def machine_busy_seconds() -> float:
+    """CPU time [s] the machine's processes have used, and the hypervisor taken (steal),
+    on every CPU since boot (``guest`` times are already counted in ``user`` / ``nice``)."""
+    times = psutil.cpu_times()._asdict()
+    return sum(value for name, value in times.items()
+               if name not in ("idle", "iowait", "guest", "guest_nice"))
+
+
 #: ``--quiet-below``: the busy fraction [%] of the machine's CPUs to wait for before a row
 QUIET = {"below": None, "wait": 60.0}
 
@@ -95,13 +104,16 @@ def wait_for_quiet() -> float:
 
 def timed(sweep, store: Path, **executor) -> dict:
     busy = wait_for_quiet()
+    machine = machine_busy_seconds()
     cpu = cpu_seconds()
     started = time.perf_counter()
     outcome = run_sweep(sweep, store, **executor)
     elapsed = time.perf_counter() - started
+    cpu = cpu_seconds() - cpu
+    others = machine_busy_seconds() - machine - cpu
     assert outcome.ran == outcome.total and outcome.failed == 0, outcome
     return {"elapsed": elapsed, "work": float(outcome.frame["wall_time"].sum()),
-            "cpu": cpu_seconds() - cpu, "frame": outcome.frame, "busy": busy}
+            "cpu": cpu, "frame": outcome.frame, "busy": busy, "others": max(others, 0.0)}
 
 
 def pool_start(workers: int, duration: float) -> float:
@@ -132,7 +144,7 @@ def dask_row(sweep, store: Path, workers: int, defaults: bool = False) -> dict:
         client.wait_for_workers(workers)
         cluster = time.perf_counter() - started
         started = time.perf_counter()  # the workers import varact on their first runs
-        run_sweep(make_sweep(2 * workers, 0.1), store.with_suffix(".warm.parquet"),
+        run_sweep(make_sweep(2 * workers, sweep.duration), store.with_suffix(".warm.parquet"),
                   scheduler=client)
         warm = time.perf_counter() - started
         row = timed(sweep, store, scheduler=client)
@@ -175,6 +187,9 @@ def main() -> None:
     rows: dict[str, dict] = {}
 
     def keep(name: str, row: dict) -> None:
+        print(f"trial: {name}: elapsed {row['elapsed']:.2f} s, CPU {row['cpu']:.2f} s, "
+              f"CPUs busy before {row['busy']:.0f} %, others' CPU during "
+              f"{row['others']:.2f} s", file=sys.stderr, flush=True)
         if name not in rows or row["elapsed"] < rows[name]["elapsed"]:
             rows[name] = row
 
@@ -206,8 +221,9 @@ def main() -> None:
         "",
         "| executor | elapsed [s] | runs/s | speed-up vs serial | dead time per run [ms] | "
         "elapsed vs local processes | CPU per run [ms] | CPU vs local processes | "
-        "start-up (not in elapsed) | CPUs busy before [%] |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|",
+        "start-up (not in elapsed) | CPUs busy before [%] | other processes' CPU during "
+        "[s] |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|",
     ]
     for name, row in rows.items():
         workers = 1 if name == serial_name else args.workers
@@ -222,7 +238,7 @@ def main() -> None:
         lines.append(f"| {name} | {row['elapsed']:.2f} | {args.runs / row['elapsed']:.1f} | "
                      f"{serial / row['elapsed']:.2f}x | {dead:.1f} | {versus} | "
                      f"{row['cpu'] / args.runs * 1e3:.1f} | {cpu_versus} | {start} | "
-                     f"{row['busy']:.0f} |")
+                     f"{row['busy']:.0f} | {row['others']:.2f} |")
     lines += ["", "Elapsed vs local processes: against the local row without its pool "
               f"start ({local_elapsed:.2f} s). Mean run wall time inside the executor: "
               + ", ".join(f"{name} {row['work'] / args.runs * 1e3:.1f} ms"
