@@ -152,6 +152,37 @@ def dask_row(sweep, store: Path, workers: int, defaults: bool = False) -> dict:
             f"first runs {warm:.1f} s"}
 
 
+def paired(args, sweep) -> list[str]:
+    """Local processes and Dask back to back, ``args.pairs`` times, in alternating order.
+
+    On a shared (virtual) machine the speed of a core drifts by tens of % over seconds
+    even when no other process runs; a ratio of two rows timed seconds apart cancels most
+    of that drift. The cluster stays up (idle during the local rows: its CPU is counted in
+    the local rows' CPU)."""
+    elapsed, cpu = [], []
+    with tempfile.TemporaryDirectory() as folder, dask_client(local_cluster=args.workers) \
+            as client:
+        client.wait_for_workers(args.workers)
+        run_sweep(make_sweep(2 * args.workers, sweep.duration), Path(folder) / "warm.parquet",
+                  scheduler=client)
+        for pair in range(args.pairs):
+            order = [("local", {"workers": args.workers}), ("dask", {"scheduler": client})]
+            rows = {}
+            for name, executor in order if pair % 2 == 0 else order[::-1]:
+                rows[name] = timed(sweep, Path(folder) / f"{pair}-{name}.parquet", **executor)
+            elapsed.append(rows["dask"]["elapsed"] / rows["local"]["elapsed"] - 1)
+            cpu.append(rows["dask"]["cpu"] / rows["local"]["cpu"] - 1)
+            print(f"pair {pair}: Dask vs local processes: elapsed {elapsed[-1] * 100:+.1f} %, "
+                  f"CPU {cpu[-1] * 100:+.1f} %", file=sys.stderr, flush=True)
+
+    def spread(values: list[float]) -> str:
+        low, mid, high = np.percentile(np.array(values) * 100, [25, 50, 75])
+        return f"median {mid:+.1f} % (quartiles {low:+.1f} %, {high:+.1f} %)"
+
+    return [f"Dask LocalCluster vs {args.workers} local processes, {args.pairs} back-to-back "
+            f"pairs of {args.runs} runs: elapsed {spread(elapsed)}, CPU {spread(cpu)}."]
+
+
 def same_numbers(a, b) -> bool:
     drop = ["wall_time", *[c for c in TIMING_METRICS if c in a.columns]]
     left = a.drop(columns=drop).sort_values("key").reset_index(drop=True)
@@ -175,6 +206,9 @@ def main() -> None:
     parser.add_argument("--quiet-below", type=float, metavar="PERCENT",
                         help="before each row, wait (up to 60 s) until the machine's CPUs are "
                         "less busy than this over 1 s")
+    parser.add_argument("--pairs", type=int, default=0, metavar="K",
+                        help="then K back-to-back pairs of local processes and Dask (order "
+                        "alternating, one cluster kept up): the median ratio")
     parser.add_argument("--output", type=Path, help="also write the table (markdown) here")
     args = parser.parse_args()
     QUIET["below"] = args.quiet_below
@@ -243,6 +277,8 @@ def main() -> None:
               f"start ({local_elapsed:.2f} s). Mean run wall time inside the executor: "
               + ", ".join(f"{name} {row['work'] / args.runs * 1e3:.1f} ms"
                           for name, row in rows.items()) + "."]
+    if args.pairs:
+        lines += ["", *paired(args, sweep)]
     text = "\n".join(lines) + "\n"
     print(text)
     if args.output:
