@@ -42,10 +42,10 @@ import numpy as np
 import psutil
 
 from varact.sim.campaign import TIMING_METRICS
-from varact.sim.executors import LOCAL_CLUSTER_CONFIG, dask_client
+from varact.sim.executors import LOCAL_CLUSTER_CONFIG, dask_client, run_unordered
 from varact.sim.output import write_text
 from varact.sim.store import load_store
-from varact.sim.sweep import parse_sweep
+from varact.sim.sweep import execute_run, parse_sweep, resolve_runs
 from varact.sim.sweep_runner import run_sweep
 
 SCENARIO = {
@@ -152,35 +152,61 @@ def dask_row(sweep, store: Path, workers: int, defaults: bool = False) -> dict:
             f"first runs {warm:.1f} s"}
 
 
+def executor_cost(runs, **executor) -> dict:
+    """Run ``runs`` through ``run_unordered`` (no store): elapsed, CPU of the process tree,
+    and the CPU the runs' own threads used (``execute_run``'s ``cpu_time``)."""
+    cpu = cpu_seconds()
+    started = time.perf_counter()
+    outcomes = [outcome for _, outcome, _ in run_unordered(execute_run, runs, **executor)]
+    elapsed = time.perf_counter() - started
+    assert len(outcomes) == len(runs) and all(o["status"] == "ok" for o in outcomes)
+    return {"elapsed": elapsed, "cpu": cpu_seconds() - cpu,
+            "runs_cpu": sum(outcome["cpu_time"] for outcome in outcomes)}
+
+
 def paired(args, sweep) -> list[str]:
     """Local processes and Dask back to back, ``args.pairs`` times, in alternating order.
 
     On a shared (virtual) machine the speed of a core drifts by tens of % over seconds
-    even when no other process runs; a ratio of two rows timed seconds apart cancels most
-    of that drift. The cluster stays up (idle during the local rows: its CPU is counted in
-    the local rows' CPU)."""
-    elapsed, cpu = [], []
-    with tempfile.TemporaryDirectory() as folder, dask_client(local_cluster=args.workers) \
-            as client:
+    even when no other process runs, so two rows timed apart differ by more than the
+    executors do. Measured here, per pair: the elapsed and CPU ratios, and each executor's
+    own CPU per run (the CPU of the whole process tree minus what the runs' threads used:
+    pickling, scheduling, the workers' and the scheduler's event loops), relative to the
+    runs' CPU, which cancels most of the drift. The cluster stays up (idle during the local
+    rows: its CPU is counted in theirs)."""
+    runs = resolve_runs(sweep)
+    elapsed, cpu, local_cost, dask_cost = [], [], [], []
+    with dask_client(local_cluster=args.workers) as client:
         client.wait_for_workers(args.workers)
-        run_sweep(make_sweep(2 * args.workers, sweep.duration), Path(folder) / "warm.parquet",
-                  scheduler=client)
+        executor_cost(runs[:2 * args.workers], scheduler=client)  # warm the workers
         for pair in range(args.pairs):
             order = [("local", {"workers": args.workers}), ("dask", {"scheduler": client})]
             rows = {}
             for name, executor in order if pair % 2 == 0 else order[::-1]:
-                rows[name] = timed(sweep, Path(folder) / f"{pair}-{name}.parquet", **executor)
-            elapsed.append(rows["dask"]["elapsed"] / rows["local"]["elapsed"] - 1)
-            cpu.append(rows["dask"]["cpu"] / rows["local"]["cpu"] - 1)
+                wait_for_quiet()
+                rows[name] = executor_cost(runs, **executor)
+            local, dask_row_ = rows["local"], rows["dask"]
+            elapsed.append(dask_row_["elapsed"] / local["elapsed"] - 1)
+            cpu.append(dask_row_["cpu"] / local["cpu"] - 1)
+            local_cost.append(local["cpu"] / local["runs_cpu"] - 1)
+            dask_cost.append(dask_row_["cpu"] / dask_row_["runs_cpu"] - 1)
             print(f"pair {pair}: Dask vs local processes: elapsed {elapsed[-1] * 100:+.1f} %, "
-                  f"CPU {cpu[-1] * 100:+.1f} %", file=sys.stderr, flush=True)
+                  f"CPU {cpu[-1] * 100:+.1f} %; executor CPU over the runs' own: local "
+                  f"{local_cost[-1] * 100:.1f} %, Dask {dask_cost[-1] * 100:.1f} %",
+                  file=sys.stderr, flush=True)
 
     def spread(values: list[float]) -> str:
         low, mid, high = np.percentile(np.array(values) * 100, [25, 50, 75])
         return f"median {mid:+.1f} % (quartiles {low:+.1f} %, {high:+.1f} %)"
 
+    extra = np.array(dask_cost) - np.array(local_cost)
     return [f"Dask LocalCluster vs {args.workers} local processes, {args.pairs} back-to-back "
-            f"pairs of {args.runs} runs: elapsed {spread(elapsed)}, CPU {spread(cpu)}."]
+            f"pairs of {args.runs} runs (no store): elapsed {spread(elapsed)}; CPU "
+            f"{spread(cpu)}.",
+            "",
+            f"Executor CPU on top of the runs' own CPU: local processes {spread(local_cost)}, "
+            f"Dask {spread(dask_cost)}; Dask's extra per run, relative to a run's CPU: "
+            f"{spread(list(extra))}."]
 
 
 def same_numbers(a, b) -> bool:

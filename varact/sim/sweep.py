@@ -432,19 +432,22 @@ def execute_run(run: SweepRun) -> dict[str, Any]:
     -------
     dict
         ``key``, ``status`` (``"ok"`` / ``"failed"``), ``error`` (text or None),
-        ``wall_time`` [s] and ``metrics`` (name -> value, see :func:`metric_value`).
+        ``wall_time`` and ``cpu_time`` (of this thread) [s], and ``metrics`` (name -> value,
+        see :func:`metric_value`).
     """
     started = time.perf_counter()
+    started_cpu = time.thread_time()
     try:
         scenario = parse_scenario(run.scenario, run.source)
         result = scenario.run(progress=False, duration=run.duration)
         metrics = {name: metric_value(name, result.metrics.get(name)) for name in run.metrics}
-    except Exception as error:  # a sweep stores a broken run, it does not stop
-        lines = traceback.format_exception(type(error), error, error.__traceback__)
-        return {"key": run.key, "status": "failed", "error": "".join(lines[-3:]).strip(),
-                "wall_time": time.perf_counter() - started, "metrics": {}}
-    return {"key": run.key, "status": "ok", "error": None,
-            "wall_time": time.perf_counter() - started, "metrics": metrics}
+        status, error = "ok", None
+    except Exception as exception:  # a sweep stores a broken run, it does not stop
+        lines = traceback.format_exception(type(exception), exception, exception.__traceback__)
+        metrics, status, error = {}, "failed", "".join(lines[-3:]).strip()
+    return {"key": run.key, "status": status, "error": error,
+            "wall_time": time.perf_counter() - started,
+            "cpu_time": time.thread_time() - started_cpu, "metrics": metrics}
 
 
 def parameter_names(sweep: Sweep) -> list[str]:
