@@ -68,10 +68,12 @@ def _comparable(frame):
     return rows.astype(object).where(rows.notna(), None).to_dict("records")
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def dask_client():
-    """A client of a LocalCluster as ``--local-cluster 2`` starts it, shared by the sweep
-    tests (it is slow to start, and its workers import varact on their first run). The
+    """A client of a LocalCluster as ``--local-cluster 2`` starts it, shared by the tests of
+    a module (it is slow to start, and its workers import varact on their first run; closed
+    with the module, so that its worker processes are gone before other tests look for
+    their own child processes). The
     scheduler gives up on a task after 2 dead workers (``allowed-failures = 1``, default 3)
     so that a run that kills every worker is given up quickly."""
     dask = pytest.importorskip("dask")
