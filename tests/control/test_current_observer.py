@@ -69,6 +69,36 @@ def test_prediction_is_the_plant_step_in_the_estimated_current(substeps):
         np.testing.assert_allclose(predicted, expected, rtol=1e-13, atol=1e-13)
 
 
+def _array_only(dynamics, scale: float = 1.0):
+    """The same model with ``fluid_bias`` overridden alone (times ``scale``): no float twin."""
+    class Overridden(type(dynamics)):
+        def fluid_bias(self, nu_r):
+            return scale * super().fluid_bias(nu_r)
+
+    copy = Overridden.__new__(Overridden)
+    copy.__dict__.update(dynamics.__dict__)
+    return copy
+
+
+@pytest.mark.parametrize("dynamics", [LapierreAUV(), LapierreAUV(cross_terms=True),
+                                      twin_propeller().dynamics, vectored_rov().dynamics])
+def test_prediction_on_floats_equals_the_array_prediction(dynamics):
+    """The float predictor (the model's ``*_bias_terms``) is the array one's arithmetic; a
+    subclass overriding an array bias alone is evaluated through it."""
+    rng = np.random.default_rng(11)
+    floats, arrays = CurrentObserver(dynamics), CurrentObserver(_array_only(dynamics))
+    changed = CurrentObserver(_array_only(dynamics, scale=2.0))
+    for _ in range(20):
+        current = rng.uniform(-0.5, 0.5, 2)
+        for observer in (floats, arrays, changed):
+            observer.current.set(current)
+        state, tau = _random_state(rng), rng.uniform(-40, 40, 3)
+        expected = arrays.predict(state, tau, 0.05)
+        np.testing.assert_allclose(floats.predict(state, tau, 0.05), expected,
+                                   rtol=1e-13, atol=1e-13)
+        assert np.abs(changed.predict(state, tau, 0.05) - expected).max() > 1e-9
+
+
 def _open_loop(dynamics, current, steps, h=0.05, time_constant=1.0, seed=3):
     """The observer on a plant trajectory driven by random forces (no controller)."""
     plant = KnownCurrentModel(dynamics, ConstantCurrent(current))
