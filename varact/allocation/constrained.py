@@ -399,6 +399,19 @@ class BackendAllocator(ConstrainedAllocator):
         finally:
             self._presolved = None
 
+    def _allocate_answered(self, problem: AllocationProblem, answer: tuple[Any, ...]
+                           ) -> AllocationResult:
+        """The general path on ``problem``, taking ``answer`` as the backend's to its first QP.
+
+        ``answer`` is ``(backend, x, status, iterations)`` from a step that solved that QP
+        already (the controller's fused step, :mod:`varact.allocation.fused`).
+        """
+        self._presolved = answer
+        try:
+            return Allocator.allocate(self, problem)
+        finally:
+            self._presolved = None
+
     def _hot_path_applies(self, problem: AllocationProblem) -> bool:
         """True when ``problem`` may take the hot path (:mod:`varact.allocation.hot_path`).
 

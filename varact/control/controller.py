@@ -355,30 +355,42 @@ class Controller:
             else:
                 bias = self.dynamics.bias(state)
             workspace = None
+            answer = None
             try:
                 if self._reuse:
                     workspace = self._workspace
                     if workspace is not None and workspace.key == self._d_key \
                             and workspace.structure == structure_of(tasks):
-                        problem = workspace.refill(tasks, bias, self._previous)
+                        answer = workspace.allocate(tasks, bias, self._previous)
+                        if answer is None or len(answer) != 2:
+                            problem = workspace.refill(tasks, bias, self._previous)
                     else:
                         workspace = self._workspace = ProblemWorkspace(
-                            self.builder, tasks, bias, A, self._previous, d)
+                            self.builder, tasks, bias, A, self._previous, d, self.allocator)
                         problem = workspace.problem
                 else:
                     problem = self.builder.build(stack, bias, A, self._previous, d)
             except GuidanceError as error:
                 self._workspace = None
                 return self._guidance_failed(started, str(error))
-            result = self.allocator.allocate(problem)
-            command, status = result.forces, result.status
-            fallback = status == Status.FALLBACK
-            if fallback:
-                message = f"allocator fell back ({result.fallback}): " + "; ".join(result.notes)
-            if workspace is None:
-                values = _task_values(tasks, problem.tasks, command)
+            if answer is not None and len(answer) == 2:  # the fused step took it
+                command, residual = answer
+                status = Status.OPTIMAL
+                values = _fused_task_values(tasks, workspace, residual)
             else:
-                values = _stacked_task_values(tasks, workspace, command)
+                if answer is None:
+                    result = self.allocator.allocate(problem)
+                else:  # the fused step's solver answer, judged by the general path
+                    result = self.allocator._allocate_answered(problem, answer)
+                command, status = result.forces, result.status
+                fallback = status == Status.FALLBACK
+                if fallback:
+                    message = (f"allocator fell back ({result.fallback}): "
+                               + "; ".join(result.notes))
+                if workspace is None:
+                    values = _task_values(tasks, problem.tasks, command)
+                else:
+                    values = _stacked_task_values(tasks, workspace, command)
         else:  # nothing can be followed: ramp the thrusters down within their rate limits
             command = self._ramp_down()
             status = NO_TASK
@@ -454,6 +466,16 @@ def _stacked_task_values(guidance_tasks, workspace: ProblemWorkspace,
     problem = workspace.problem
     residual = problem.G @ command
     residual -= problem.target
+    if workspace.order is not None:
+        residual = residual[workspace.order]
+    return TaskValues._of_targets(workspace.names, workspace.priorities,
+                                  workspace.guidance_rows,
+                                  tuple([task.target for task in guidance_tasks]), residual)
+
+
+def _fused_task_values(guidance_tasks, workspace: ProblemWorkspace,
+                       residual: Array) -> TaskValues:
+    """:func:`_stacked_task_values` from the fused step's residual (priority order)."""
     if workspace.order is not None:
         residual = residual[workspace.order]
     return TaskValues._of_targets(workspace.names, workspace.priorities,

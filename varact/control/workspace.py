@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from varact.allocation import AllocationProblem, ProblemBuilder
+from varact.allocation.fused import FusedWeighted
 from varact.errors import GuidanceError
 
 __all__ = ["ProblemWorkspace", "structure_of"]
@@ -47,11 +48,11 @@ class ProblemWorkspace:
         workspace's life.
     """
 
-    __slots__ = ("_Minv", "_MinvA", "_S", "_rows", "_targets", "_term", "_sorted", "guidance_rows",
-                 "key", "names", "order", "priorities", "problem", "structure")
+    __slots__ = ("_Minv", "_MinvA", "_S", "_rows", "_targets", "_term", "_sorted", "fused",
+                 "guidance_rows", "key", "names", "order", "priorities", "problem", "structure")
 
     def __init__(self, builder: ProblemBuilder, tasks: tuple[Any, ...], bias: Array, A: Array,
-                 previous: Array | None, efficiency: Array) -> None:
+                 previous: Array | None, efficiency: Array, allocator: Any = None) -> None:
         self.problem: AllocationProblem = builder.build(tasks, bias, A, previous, efficiency)
         self.structure = structure_of(tasks)
         self.key = efficiency.tobytes()
@@ -79,6 +80,23 @@ class ProblemWorkspace:
         self._S = np.empty((row, builder.r))
         self._targets = np.empty(row)
         self._term = np.empty(row)
+        #: ``allocator``'s fused step for this structure (:mod:`varact.allocation.fused`), or None
+        self.fused = None
+        if allocator is not None and self._sorted:
+            self.fused = FusedWeighted.for_problem(allocator, self.problem, self._Minv,
+                                                   self._MinvA)
+
+    def allocate(self, tasks: tuple[Any, ...], bias: Array, previous: Array | None
+                 ) -> tuple[Any, ...] | None:
+        """The fused step (:meth:`FusedWeighted.allocate`) on this step's tasks, or None.
+
+        None when the workspace has no fused step (the caller refills and allocates).
+        """
+        fused = self.fused
+        if fused is None:
+            return None
+        return fused.allocate([task.S for task in tasks], [task.target for task in tasks], bias,
+                              previous)
 
     def refill(self, tasks: tuple[Any, ...], bias: Array, previous: Array | None
                ) -> AllocationProblem:
