@@ -67,9 +67,9 @@ class FusedWeighted:
     """
 
     __slots__ = ("G", "Gaug", "Gs", "Gst", "Gw", "H", "K", "S", "SQ", "Saug", "V", "XT", "X_bias",
-                 "allocator", "diag", "e_x", "effort_diag", "factors_sq", "g", "hi", "hi_x", "lo",
-                 "lo_x", "lower", "m", "n", "neg_M_inv", "neg_t", "no_rows", "rho_col", "s",
-                 "s_list", "scale", "steps", "uniform", "upper", "y")
+                 "allocator", "diag", "e_x", "effort_diag", "factors_sq", "g", "hi", "hi_bound",
+                 "hi_x", "lo", "lo_bound", "lo_x", "m", "n", "neg_M_inv", "neg_t", "no_rows",
+                 "rho_col", "s", "s_list", "scale", "steps", "uniform", "y")
 
     def __init__(self, allocator: Any, problem: AllocationProblem, M_inv: Array,
                  M_inv_A: Array) -> None:
@@ -113,11 +113,14 @@ class FusedWeighted:
         self.effort_diag = np.empty(n)
         self.no_rows = np.zeros((0, n))
         limits = problem._limits
-        self.lower, self.upper = limits.lower.tolist(), limits.upper.tolist()
-        #: the rate-limit step per force (N), or None without rate limits
-        self.steps = None if limits.step is None else limits.step.tolist()
+        s_list = self.s_list
+        #: per force: rate-limit step (N), lower and upper bound (N), force scale (N)
+        self.steps = None if limits.step is None else tuple(zip(
+            limits.step.tolist(), limits.lower.tolist(), limits.upper.tolist(), s_list,
+            strict=True))
         self.lo, self.hi = problem.lo.tolist(), problem.hi.tolist()
-        self.lo_x, self.hi_x = problem.lo_x.copy(), problem.hi_x.copy()
+        self.lo_x, self.hi_x = problem.lo_x.tolist(), problem.hi_x.tolist()
+        self.lo_bound, self.hi_bound = problem.lo_x.copy(), problem.hi_x.copy()
 
     @classmethod
     def for_problem(cls, allocator: Any, problem: AllocationProblem, M_inv: Array,
@@ -195,40 +198,48 @@ class FusedWeighted:
             _add(diag, self.effort_diag, out=diag)
         if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
             lo, hi, lo_x, hi_x = [], [], [], []
-            for p, step, low, high, s in zip(previous.tolist(), self.steps, self.lower,
-                                             self.upper, self.s_list, strict=True):
-                a = p - step
-                a = low if a < low else a
-                a = high if a > high else a
+            for p, (step, low, high, s) in zip(previous.tolist(), self.steps,
+                                              strict=True):
+                a = p - step  # lower <= upper: clip(a, lower, upper) written out
+                if a < low:
+                    a = low
+                elif a > high:
+                    a = high
                 b = p + step
-                b = low if b < low else b
-                b = high if b > high else b
+                if b < low:
+                    b = low
+                elif b > high:
+                    b = high
                 if a == b:  # pinned: maybe a rate-limit conflict to report
                     return None
                 lo.append(a)
                 hi.append(b)
                 lo_x.append(a / s)
                 hi_x.append(b / s)
-            bounds_x = np.array((lo_x, hi_x))
-            self.lo_x, self.hi_x = bounds_x  # the model keeps them until the next call
-        else:
-            lo, hi = self.lo, self.hi
+            lo_bound, hi_bound = np.array(lo_x), np.array(hi_x)  # DAQP keeps them until the
+        else:  # next call: new arrays
+            lo, hi, lo_x, hi_x = self.lo, self.hi, self.lo_x, self.hi_x
+            lo_bound, hi_bound = self.lo_bound, self.hi_bound
         backend = allocator.backend
-        x, status, iterations = backend.solve_stacked(self.H, self.g, self.no_rows, self.hi_x,
-                                                      self.lo_x)
+        x, status, iterations = backend.solve_stacked(self.H, self.g, self.no_rows, hi_bound,
+                                                      lo_bound)
         if x is None or status != "optimal":
             return backend, x, status, iterations
         tol = FEASIBILITY_TOL
         forces = []
-        total = 0.0
-        for value, low_f, high_f, s in zip(x.tolist(), lo, hi, self.s_list, strict=True):
-            if not low_f / s - tol <= value <= high_f / s + tol:
-                # the general check (relative) decides; the general path judges this answer
+        for value, low_x, high_x, low, high, s in zip(x.tolist(), lo_x, hi_x, lo, hi,
+                                                      self.s_list, strict=True):
+            # NaN fails the test; the general (relative) check and the general path judge
+            # whatever fails it
+            if not low_x - tol <= value <= high_x + tol:
                 return backend, x, status, iterations
             force = value * s
-            total += force
-            forces.append(min(max(force, low_f), high_f))
-        if total - total != 0.0:
+            if force < low:  # the guard of Allocator.allocate: round-off only
+                force = low
+            elif force > high:
+                force = high
+            forces.append(force)
+        if not math.isfinite(sum(forces)):  # an infinite bound let an infinite value pass
             return backend, x, status, iterations
         command = np.array(forces)
         residual = _dot(self.G, command)
