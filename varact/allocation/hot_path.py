@@ -74,7 +74,9 @@ class WeightedPlan:
         m, nx = problem.Gs.shape
         factors = priority_row_factors(problem, gamma)
         top = problem.level_rows[0]
-        self.rho = np.ascontiguousarray(factors[:, None])
+        # the factor of each entry's row, in the shape of Gs (a same-shape product is about twice
+        # as fast as a broadcast one; the products are the same)
+        self.rho = np.ascontiguousarray(np.broadcast_to(factors[:, None], (m, nx)))
         self.rho_top = factors[top].copy()
         self.top = top
         self.whole_top = top.start == 0 and top.stop == m
@@ -171,6 +173,11 @@ def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status:
     if x is None or status != "optimal":
         return allocator.backend, x, status, -1
     nx = x.shape[0]
+    if nx == problem.n and not C.shape[0] and nx <= _PYTHON_CHECK:
+        forces = _checked_forces(x, bl, bu, problem)
+        if forces is None:
+            return allocator.backend, x, status, -1
+        return _result(allocator, problem, forces, started, solving)
     checked = False
     if nx + C.shape[0] <= _PYTHON_CHECK:
         # NaN fails every comparison; an infinite value passes only an infinite bound, and
@@ -196,6 +203,40 @@ def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status:
         return allocator.backend, x, status, -1
     _maximum(forces, problem.lo, out=forces)
     _minimum(forces, problem.hi, out=forces)
+    return _result(allocator, problem, forces, started, solving)
+
+
+def _checked_forces(x: Array, bl: Array, bu: Array, problem: AllocationProblem) -> Array | None:
+    """The forces of ``x`` (every force free, no constraint rows), or None if ``x`` fails.
+
+    What :func:`_finish` does, in one Python loop: the absolute bound test (else None: the
+    general check decides), ``x * scale_x`` and the guard's clip to ``[lo, hi]``, the same
+    floating-point operations. None also for non-finite forces.
+    """
+    tol = FEASIBILITY_TOL
+    forces = []
+    for value, low_x, high_x, s, low, high in zip(x.tolist(), bl.tolist(), bu.tolist(),
+                                                  problem.scale_x.tolist(), problem.lo.tolist(),
+                                                  problem.hi.tolist(), strict=True):
+        # NaN fails every comparison; an infinite value passes only an infinite bound, and
+        # then makes the forces non-finite (refused below)
+        if not low_x - tol <= value <= high_x + tol:
+            return None
+        force = value * s
+        if force < low:  # lo <= hi: max(min(...)) written out
+            force = low
+        elif force > high:
+            force = high
+        forces.append(force)
+    total = sum(forces)
+    if total - total != 0.0:
+        return None
+    return np.array(forces)
+
+
+def _result(allocator: Any, problem: AllocationProblem, forces: Array, started: float,
+            solving: float) -> AllocationResult:
+    """The optimal result of the hot path (counted in the allocator's stats)."""
     notes = problem.notes
     if notes:
         notes = tuple(dict.fromkeys(notes))
@@ -218,7 +259,7 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     Gs = problem.Gs
     structure = problem.structure
     last = allocator._last_plan
-    if last[0] is structure:  # the same problem refilled, or one of its structure
+    if last[0] is structure or last[0] == structure:  # the last structure (tuples: no hash)
         plan = last[1]
     else:
         plan = allocator._plans.get(structure)
@@ -270,7 +311,7 @@ def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
         return None
     structure = problem.structure
     last = allocator._last_plan
-    if last[0] is structure:  # the same problem refilled, or one of its structure
+    if last[0] is structure or last[0] == structure:  # the last structure (tuples: no hash)
         plan = last[1]
     else:
         plan = allocator._plans.get(structure)
