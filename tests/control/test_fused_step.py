@@ -149,3 +149,43 @@ def test_an_answer_outside_its_bounds_is_judged_by_the_general_path_never_clippe
                                                                     ones))
     np.testing.assert_allclose(result.forces, reference.forces, rtol=0, atol=1e-9)
     assert qp._presolved is None
+
+
+def test_stacked_law_arrays_are_taken_only_in_their_own_layout():
+    """Rows that are consecutive views of one array are used as that array, nothing else."""
+    from varact.control.workspace import _stacked_base
+
+    rows, goals = np.arange(9.0).reshape(3, 3).copy(), np.arange(3.0)  # each owns its data
+
+    def tasks(order):
+        return tuple(Task._unchecked(f"t{i}", rows[i:i + 1], goals[i:i + 1], 1, 1.0)
+                     for i in order)
+
+    assert _stacked_base(tasks([0, 1, 2]), "S", (3, 3)) is rows
+    assert _stacked_base(tasks([0, 1, 2]), "target", (3,)) is goals
+    assert _stacked_base(tasks([1, 0, 2]), "S", (3, 3)) is None
+    assert _stacked_base(tasks([0, 1]), "S", (3, 3)) is None
+    assert _stacked_base(tasks([0, 2, 1]), "target", (3,)) is None
+    mixed = tasks([0, 1]) + (Task._unchecked("t2", rows[2:3].copy(), goals[2:3], 1, 1.0),)
+    assert _stacked_base(mixed, "S", (3, 3)) is None
+
+
+def test_the_controller_takes_law_c_arrays_and_matches_the_records_path():
+    from varact.control import Controller
+    from varact.guidance import Circle, FixedHeading, PathFollower
+    from varact.plant import crab3
+
+    def controller(records):
+        vehicle = crab3()
+        follower = PathFollower(Circle((0.0, 0.0), 10.0), vehicle.dynamics,
+                                orientation=FixedHeading(0.3))
+        return Controller(vehicle, follower, "qp", records=records)
+
+    fast, full = controller(False), controller(True)
+    state = np.array([-4.0, -12.0, 0.0, 0.5, 0.0, 0.0])
+    for k in range(60):
+        state = state + np.array([0.03, 0.02, 0.004, 0.001, 0.002, 0.001])
+        a, b = fast.step(0.01 * k, state), full.step(0.01 * k, state)
+        _close(a.forces, b.forces)
+        _close(a.tasks.residuals, b.tasks.residuals)
+    assert fast._workspace._law_tasks is not None  # the law's arrays were taken

@@ -43,11 +43,12 @@ Array = NDArray[np.float64]
 
 #: task scales (``h_ref`` unnormalised) the fused step takes; others take the general path
 _SCALE_RANGE = (1e-200, 1e200)
-#: largest ``max |t|^2 / h_ref`` the fused step takes (the general path refuses above ~1e200)
-_TARGET_RANGE2 = 1e100
+#: largest ``max |t| / sqrt(h_ref)`` the fused step takes (the general path refuses targets
+#: above 1e100 times ``max |Gs|``)
+_TARGET_RANGE = 1e50
 
-_add, _dot, _maximum, _minimum, _multiply = np.add, np.dot, np.maximum, np.minimum, np.multiply
-_divide, _concatenate = np.divide, np.concatenate
+_add, _dot, _multiply = np.add, np.dot, np.multiply
+_subtract = np.subtract
 
 
 class FusedWeighted:
@@ -66,10 +67,10 @@ class FusedWeighted:
         ``M^-1`` (r x r) and ``M^-1 A`` (r x n), fixed for the object's life.
     """
 
-    __slots__ = ("G", "Gaug", "Gs", "Gst", "Gw", "H", "K", "S", "SQ", "Saug", "V", "XT", "X_bias",
+    __slots__ = ("G", "Gaug", "Gs", "GstT", "Gw", "H", "K", "SQ", "V", "XT", "X_bias",
                  "allocator", "diag", "e_x", "effort_diag", "factors_sq", "g", "hi", "hi_bound",
                  "hi_x", "lo", "lo_bound", "lo_x", "m", "n", "neg_M_inv", "neg_t", "no_rows",
-                 "rho_col", "s", "s_list", "scale", "steps", "uniform", "y")
+                 "rho", "s", "s_list", "scale", "steps", "tG", "uniform")
 
     def __init__(self, allocator: Any, problem: AllocationProblem, M_inv: Array,
                  M_inv_A: Array) -> None:
@@ -80,22 +81,22 @@ class FusedWeighted:
         s = problem.scale_x
         self.s = s
         self.s_list = s.tolist()
-        # X (r+1) x (2n+1) = [[M^-1 A, M^-1 A diag(s), -M^-1 n], [0, 0, -1]], kept transposed
-        XT = np.zeros((2 * n + 1, r + 1))
-        XT[:n, :r] = M_inv_A.T
-        XT[n:2 * n, :r] = (M_inv_A * s).T
-        XT[2 * n, r] = -1.0
-        self.XT = XT
-        self.X_bias = XT[2 * n, :r]
+        # X (r x (2n+1)) = [M^-1 A diag(s), -M^-1 n, M^-1 A], kept transposed (its bias row
+        # is written per step)
+        XT = np.zeros((2 * n + 1, r))
+        XT[:n] = (M_inv_A * s).T
+        XT[n + 1:] = M_inv_A.T
+        self.XT = XT.T
+        self.X_bias = XT[n]
         self.neg_M_inv = -M_inv
-        # [S | y_d] and the product [G | Gs | -t]
-        self.Saug = Saug = np.empty((m, r + 1))
-        self.S, self.y = Saug[:, :r], Saug[:, r]
+        # S X - [0, y_d, 0] = [Gs | -t | G]
         self.Gaug = Gaug = np.empty((m, 2 * n + 1))
-        self.G, self.Gs, self.Gst, self.neg_t = (Gaug[:, :n], Gaug[:, n:2 * n], Gaug[:, n:],
-                                                 Gaug[:, 2 * n])
+        self.Gs, self.neg_t, self.G = Gaug[:, :n], Gaug[:, n], Gaug[:, n + 1:]
+        self.GstT = Gaug[:, :n + 1].T  # [Gs | -t]^T
+        self.tG = Gaug[:, n:]  # [-t | G]: the residual is [-t | G] [1, f]
         rho = priority_row_factors(problem, allocator.gamma)
-        self.rho_col = np.ascontiguousarray(rho[:, None])
+        # the factor of each entry's row in the shape of Gs (same-shape products are faster)
+        self.rho = np.ascontiguousarray(np.broadcast_to(rho[:, None], (m, n)))
         top = problem.level_rows[0]
         factors = np.zeros((2, m))
         factors[0] = problem.row_weights
@@ -144,14 +145,14 @@ class FusedWeighted:
             return None
         return cls(allocator, problem, M_inv, M_inv_A)
 
-    def allocate(self, S_parts: list[Array], y_parts: list[Array], bias: Array,
-                 previous: Array | None) -> tuple[Array, Array] | tuple[Any, ...] | None:
+    def allocate(self, S: Array, y: Array, bias: Array, previous: Array | None
+                 ) -> tuple[Array, Array] | tuple[Any, ...] | None:
         """The forces for this step, or what the general path needs to decide.
 
         Parameters
         ----------
-        S_parts, y_parts
-            The tasks' selections (rows x r) and targets, in priority order.
+        S, y
+            The tasks' selections (m x r) and targets (m,), stacked in priority order.
         bias
             The bias ``n`` (r,).
         previous
@@ -164,10 +165,9 @@ class FusedWeighted:
         iterations)``, the solver's answer the general path must judge (it does not solve
         that QP again, see :meth:`~varact.allocation.constrained.BackendAllocator._allocate_hot`).
         """
-        _concatenate(S_parts, out=self.S)
-        _concatenate(y_parts, out=self.y)
         _dot(self.neg_M_inv, bias, self.X_bias)
-        _dot(self.Saug, self.XT.T, self.Gaug)
+        _dot(S, self.XT, self.Gaug)
+        _subtract(self.neg_t, y, out=self.neg_t)
         neg_t = self.neg_t.tolist()
         if not math.isfinite(sum(neg_t)):
             return None
@@ -178,16 +178,17 @@ class FusedWeighted:
         h_ref = sum(V[0]) / n
         if not _SCALE_RANGE[0] < h_ref < _SCALE_RANGE[1]:
             return None
-        if max(map(abs, neg_t)) ** 2 > _TARGET_RANGE2 * h_ref:
+        limit = _TARGET_RANGE * math.sqrt(h_ref)
+        if not (-limit <= min(neg_t) and max(neg_t) <= limit):
             return None
         curvature = V[1]
         largest = max(curvature)
         scale = max(min(curvature), EFFORT_FLOOR * largest) if largest > 0 else h_ref
         allocator = self.allocator
         mu = allocator.effort * scale
-        _multiply(Gs, self.rho_col, out=Gw)
+        _multiply(Gs, self.rho, out=Gw)
         K = self.K
-        _dot(self.Gst.T, Gw, K)
+        _dot(self.GstT, Gw, K)
         inv = 1.0 / (h_ref * self.scale)
         _multiply(K, inv, out=K)
         diag = self.diag
@@ -241,8 +242,8 @@ class FusedWeighted:
             forces.append(force)
         if not math.isfinite(sum(forces)):  # an infinite bound let an infinite value pass
             return backend, x, status, iterations
-        command = np.array(forces)
-        residual = _dot(self.G, command)
-        _add(residual, self.neg_t, out=residual)
+        one_forces = np.array([1.0, *forces])
+        residual = _dot(self.tG, one_forces)  # G f - t
+        command = one_forces[1:]
         allocator.stats["calls"] += 1
         return command, residual

@@ -48,7 +48,8 @@ class ProblemWorkspace:
         workspace's life.
     """
 
-    __slots__ = ("_Minv", "_MinvA", "_S", "_rows", "_targets", "_term", "_sorted", "fused",
+    __slots__ = ("_Minv", "_MinvA", "_S", "_law_S", "_law_tasks", "_rows", "_targets", "_term",
+                 "_sorted", "fused",
                  "guidance_rows", "key", "names", "order", "priorities", "problem", "structure")
 
     def __init__(self, builder: ProblemBuilder, tasks: tuple[Any, ...], bias: Array, A: Array,
@@ -82,9 +83,14 @@ class ProblemWorkspace:
         self._term = np.empty(row)
         #: ``allocator``'s fused step for this structure (:mod:`varact.allocation.fused`), or None
         self.fused = None
+        self._law_tasks = self._law_S = None
         if allocator is not None and self._sorted:
             self.fused = FusedWeighted.for_problem(allocator, self.problem, self._Minv,
                                                    self._MinvA)
+            if self.fused is not None:
+                self._law_S = _stacked_base(tasks, "S", self._S.shape)
+                if self._law_S is not None and _stacked_base(tasks, "target", (row,)) is not None:
+                    self._law_tasks = tasks
 
     def allocate(self, tasks: tuple[Any, ...], bias: Array, previous: Array | None
                  ) -> tuple[Any, ...] | None:
@@ -95,8 +101,15 @@ class ProblemWorkspace:
         fused = self.fused
         if fused is None:
             return None
-        return fused.allocate([task.S for task in tasks], [task.target for task in tasks], bias,
-                              previous)
+        if tasks is self._law_tasks and tasks[0].S.base is self._law_S:  # law C's own arrays
+            y = tasks[0].target.base
+            if y is not None and y.shape == self._targets.shape \
+                    and tasks[-1].target.base is y:
+                return fused.allocate(self._law_S, y, bias, previous)
+        S, targets = self._S, self._targets
+        np.concatenate([task.S for task in tasks], out=S)
+        np.concatenate([task.target for task in tasks], out=targets)
+        return fused.allocate(S, targets, bias, previous)
 
     def refill(self, tasks: tuple[Any, ...], bias: Array, previous: Array | None
                ) -> AllocationProblem:
@@ -128,6 +141,29 @@ class ProblemWorkspace:
     def rows(self) -> tuple[slice, ...]:
         """Rows of each task (guidance order) in the problem's stacked arrays."""
         return self._rows
+
+
+def _stacked_base(tasks: tuple[Any, ...], name: str, shape: tuple[int, ...]) -> Array | None:
+    """The array of ``shape`` whose consecutive rows are the tasks' ``name`` arrays, or None.
+
+    A law that refills its tasks in place (law C) keeps their S rows as views of one array, and
+    their targets as views of one array per step: the fused step then takes those arrays
+    themselves (no concatenation).
+    """
+    first = getattr(tasks[0], name)
+    base = first.base
+    if type(base) is not np.ndarray or base.shape != shape or not base.flags.c_contiguous \
+            or base.dtype != np.float64:
+        return None
+    start = base.__array_interface__["data"][0]
+    offset = 0
+    for task in tasks:
+        part = getattr(task, name)
+        if part.base is not base or part.__array_interface__["data"][0] != start + offset \
+                or part.strides[-1] != base.strides[-1]:
+            return None
+        offset += part.nbytes
+    return base if offset == base.nbytes else None
 
 
 def _consecutive_rows(tasks: tuple[Any, ...]) -> tuple[slice, ...]:

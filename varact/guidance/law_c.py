@@ -267,11 +267,14 @@ class LawC:
         count = targets.size
         parts = self._reused.get(count)
         if parts is None:
-            rows = np.zeros((2, 3))
-            tasks = tuple(Task._unchecked(name, S, targets[i:i + 1], priority, 1.0)
-                          for i, (name, S, priority) in enumerate(
-                              (("speed", rows[0:1], 1), ("course", rows[1:2], 1),
-                               ("orientation", _YAW_ROW, 2))[:count]))
+            # the S rows of all tasks stacked in one array (the yaw row constant), so that a
+            # caller may take them as one (m, 3) array (varact.control.workspace)
+            rows = np.zeros((count, 3))
+            if count == 3:
+                rows[2] = _YAW_ROW[0]
+            tasks = tuple(Task._unchecked(name, rows[i:i + 1], targets[i:i + 1], priority, 1.0)
+                          for i, (name, priority) in enumerate(
+                              (("speed", 1), ("course", 1), ("orientation", 2))[:count]))
             stack = TaskStack._unchecked(tasks, self.name, errors, False, info)
             parts = self._reused[count] = (stack, rows.reshape(-1),
                                            tuple(task.__dict__ for task in tasks))
