@@ -52,7 +52,7 @@ def _uniform(plan: Any, weights: Array) -> bool:
     """True when every effort weight is 1 (remembered for the last weight array seen)."""
     if weights is not plan.weights:
         plan.weights = weights
-        plan.uniform = all(w == 1.0 for w in weights.tolist())
+        plan.uniform = weights.tolist() == plan.ones
     return plan.uniform
 
 
@@ -67,8 +67,9 @@ class WeightedPlan:
         The allocator's level ratio and relative effort.
     """
 
-    __slots__ = ("Gw", "H", "curvature", "diag", "effort_diag", "g", "no_rows", "rho",
-                 "rho_top", "scale", "top", "uniform", "weights", "whole_top")
+    __slots__ = ("Gw", "GwT", "H", "curvature", "diag", "effort_diag", "g", "no_rows", "ones",
+                 "rho", "rho_top", "scale", "top", "top_list", "uniform", "weights",
+                 "whole_top")
 
     def __init__(self, problem: AllocationProblem, gamma: float, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -94,6 +95,10 @@ class WeightedPlan:
         self.no_rows = np.zeros((0, nx))
         self.weights: Array | None = None  # the effort weights last seen, and whether all 1
         self.uniform = False
+        self.ones = [1.0] * nx
+        self.GwT = self.Gw.T
+        #: the priority-1 row factors as floats (the effort curvature in Python when small)
+        self.top_list = self.rho_top.tolist() if top.stop * nx <= _PYTHON_CHECK else None
 
 
 class BandedPlan:
@@ -108,8 +113,8 @@ class BandedPlan:
     """
 
     __slots__ = ("C", "H", "bl", "bl_c", "bl_x", "bu", "bu_c", "bu_x", "curvature",
-                 "diag", "h", "norms", "norms_col", "scale", "top", "uniform", "w_top", "weights",
-                 "whole_top")
+                 "diag", "h", "norms", "norms_col", "ones", "scale", "top", "top_list", "uniform",
+                 "w_top", "weights", "whole_top")
 
     def __init__(self, problem: AllocationProblem, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -132,6 +137,8 @@ class BandedPlan:
         self.curvature = np.empty(nx)
         self.weights: Array | None = None  # the effort weights last seen, and whether all 1
         self.uniform = False
+        self.ones = [1.0] * nx
+        self.top_list = self.w_top.tolist() if top.stop * nx <= _PYTHON_CHECK else None
 
 
 def _solve(backend: Any, H: Array, h: Array, C: Array, bu: Array, bl: Array, nx: int):
@@ -150,9 +157,16 @@ def _effort_scale(problem: AllocationProblem, plan: Any, weights: Array) -> floa
     values as the general path's ``rows * rows``).
     """
     squares = problem._squares
-    curvature = plan.curvature
-    _dot(weights, squares if plan.whole_top else squares[plan.top], curvature)
-    values = curvature.tolist()
+    factors = plan.top_list
+    if factors is not None:  # few values: c_j = sum_r rho_r Gs_rj^2 in Python floats
+        rows = squares.tolist()
+        values = [factors[0] * q for q in rows[0]]
+        for factor, row in zip(factors[1:], rows[1:], strict=False):  # the top rows
+            values = [c + factor * q for c, q in zip(values, row, strict=True)]
+    else:
+        curvature = plan.curvature
+        _dot(weights, squares if plan.whole_top else squares[plan.top], curvature)
+        values = curvature.tolist()
     largest = max(values)
     if not largest > 0:
         return problem.h_ref
@@ -277,7 +291,7 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     else:
         _multiply(e_x, mu, plan.effort_diag)
         _add(diag, plan.effort_diag, diag)
-    _dot(Gw.T, problem.ts, g)
+    _dot(plan.GwT, problem.ts, g)
     if problem.has_preferred:
         g += mu * (e_x * problem.xp)
     top = problem.h_ref * plan.scale
