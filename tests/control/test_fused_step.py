@@ -1,7 +1,8 @@
 """The controller's fused qp step equals the general path (refill or build, then qp.allocate).
 
-The fused step (:mod:`varact.allocation.fused`) forms the weighted QP in another floating-point
-order, so the forces agree to round-off (1e-12 relative), not to the bit.
+The fused step (:mod:`varact.allocation.fused`) does the floating-point operations of the
+refill and of qp's hot path (which the build-and-allocate path takes on these problems), so the
+forces and residuals are compared bit for bit.
 """
 
 from __future__ import annotations
@@ -59,8 +60,8 @@ def test_the_fused_step_gives_the_general_forces_and_residuals(rates, d, scale):
         reference = general_qp.allocate(problem)
         assert answer is not None and len(answer) == 2
         forces, residual = answer
-        _close(forces, reference.forces)
-        _close(residual, problem.G @ reference.forces - problem.target)
+        np.testing.assert_array_equal(forces, reference.forces)
+        np.testing.assert_array_equal(residual, problem.G @ reference.forces - problem.target)
         assert (forces >= problem.lo).all() and (forces <= problem.hi).all()
         previous = forces
         taken += 1
@@ -186,6 +187,6 @@ def test_the_controller_takes_law_c_arrays_and_matches_the_records_path():
     for k in range(60):
         state = state + np.array([0.03, 0.02, 0.004, 0.001, 0.002, 0.001])
         a, b = fast.step(0.01 * k, state), full.step(0.01 * k, state)
-        _close(a.forces, b.forces)
-        _close(a.tasks.residuals, b.tasks.residuals)
+        np.testing.assert_array_equal(a.forces, b.forces)
+        _close(a.tasks.residuals, b.tasks.residuals)  # the records path: G f - t per task
     assert fast._workspace._law_tasks is not None  # the law's arrays were taken

@@ -1,28 +1,30 @@
-"""``qp``'s weighted QP formed straight from the guidance selections: the controller's fused step.
+"""``qp``'s weighted QP straight from the guidance selections: the controller's fused step.
 
 Within one task structure and one efficiency vector ``d`` a controller's problem has
 ``G = S M^-1 A`` and ``t = y_d + S M^-1 n`` (``S`` the stacked task selections, ``y_d`` their
-targets, ``n`` the bias), and ``qp``'s weighted QP (:func:`~varact.allocation.formulation.build_qp`)
-is, with ``Gs = G diag(s)`` (``s`` the force scale) and the row factors ``rho``,
+targets, ``n`` the bias). :class:`FusedWeighted` goes from ``S``, ``y_d``, ``n`` and the
+previous command to the forces with the floating-point operations of
+:meth:`ProblemWorkspace.refill <varact.control.workspace.ProblemWorkspace.refill>` followed by
+the hot path of ``qp`` (:func:`~varact.allocation.hot_path.allocate_weighted`), so the forces
+are the same to the last bit, but without an :class:`AllocationProblem` or a result object:
 
-    H = (Gs^T diag(rho) Gs + mu diag(e)) / top,    h = -Gs^T diag(rho) t / top,
+- the rows, targets, squared rows and ``h_ref`` into buffers of the builder's layout;
+- no division by the power of two near ``max |Gs|`` the problem applies to its rows and
+  targets: every term of ``H``, ``h``, ``h_ref`` and the effort curvature is quadratic in them,
+  so that exact scaling cancels (the fused step takes task scales where it is exact: ``h_ref``
+  between 1e-200 and 1e200, else the general path);
+- the rate-limit window, the bound check of the solver's answer and the guard's clip in Python
+  floats (the same operations).
 
-``top = h_ref (max rho + effort)``, ``mu = effort * h_1`` (:mod:`~varact.allocation.formulation`).
-The general path also divides ``Gs`` and ``t`` by a power of two near ``max |Gs|``: every term
-of ``H``, ``h``, ``h_ref`` and ``mu`` is quadratic in the rows, so that exact scaling cancels,
-and :class:`FusedWeighted` leaves it out (it takes only task scales where it would not matter:
-``h_ref`` between 1e-200 and 1e200). It forms the QP in few numpy calls:
+Bit-identity matters here beyond tidiness: with its small relative effort (1e-8) the weighted
+QP of a vehicle with more forces than task rows is steered in its null space by that effort,
+so a round-off change in ``H`` can move the forces by far more than round-off and a closed
+loop then drifts apart.
 
-- one product ``[S | y_d] X`` gives ``G``, ``Gs`` and ``-t`` (``X`` holds ``M^-1 A``,
-  ``M^-1 A diag(s)`` and ``-M^-1 n``; only its last column changes per step);
-- one product ``[Gs | -t]^T (rho * Gs)`` gives ``H`` (its first rows) and ``h`` (its last row);
-- one product of the squared rows gives ``h_ref`` and the effort curvature ``h_1``.
-
-The floating-point order differs from the general path (the forces agree to round-off, not to
-the bit). Whatever is unusual goes back to the caller, which takes the general path: a
-non-finite or huge target, a task scale out of range, a pinned rate-limit window, a solver
-answer that is not optimal or lies outside its bounds (never clipped into place: the general
-path judges that same answer, see :meth:`FusedWeighted.allocate`).
+Whatever is unusual goes back to the caller, which takes the general path: a non-finite or
+huge target, a task scale out of range, a pinned rate-limit window, a solver answer that is not
+optimal or lies outside its bounds (never clipped into place: the general path judges that
+same answer, see :meth:`FusedWeighted.allocate`).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from varact.allocation.formulation import EFFORT_FLOOR, priority_row_factors
+from varact.allocation.hot_path import WeightedPlan, effort_scale
 from varact.allocation.problem import AllocationProblem
 from varact.allocation.solution_check import FEASIBILITY_TOL
 
@@ -48,7 +50,6 @@ _SCALE_RANGE = (1e-200, 1e200)
 _TARGET_RANGE = 1e50
 
 _add, _dot, _multiply = np.add, np.dot, np.multiply
-_subtract = np.subtract
 
 
 class FusedWeighted:
@@ -67,57 +68,38 @@ class FusedWeighted:
         ``M^-1`` (r x r) and ``M^-1 A`` (r x n), fixed for the object's life.
     """
 
-    __slots__ = ("G", "Gaug", "Gs", "GstT", "Gw", "H", "K", "SQ", "V", "XT", "X_bias",
-                 "allocator", "diag", "e_x", "effort_diag", "factors_sq", "g", "hi", "hi_bound",
-                 "hi_x", "lo", "lo_bound", "lo_x", "m", "n", "neg_M_inv", "neg_t", "no_rows",
-                 "rho", "s", "s_list", "scale", "steps", "tG", "uniform")
+    __slots__ = ("G", "Gs", "H", "MinvA", "Minv", "allocator", "diag", "e_mu", "g", "hi",
+                 "hi_bound", "hi_x", "lo", "lo_bound", "lo_x", "n", "norms", "plan", "row_weights",
+                 "s", "s_list", "squares", "steps", "target", "term", "uniform")
 
     def __init__(self, allocator: Any, problem: AllocationProblem, M_inv: Array,
                  M_inv_A: Array) -> None:
         n = problem.n
-        m, r = problem.G.shape[0], M_inv.shape[0]
+        m = problem.G.shape[0]
         self.allocator = allocator
-        self.n, self.m = n, m
+        self.n = n
+        self.Minv, self.MinvA = M_inv, M_inv_A
         s = problem.scale_x
         self.s = s
         self.s_list = s.tolist()
-        # X (r x (2n+1)) = [M^-1 A diag(s), -M^-1 n, M^-1 A], kept transposed (its bias row
-        # is written per step)
-        XT = np.zeros((2 * n + 1, r))
-        XT[:n] = (M_inv_A * s).T
-        XT[n + 1:] = M_inv_A.T
-        self.XT = XT.T
-        self.X_bias = XT[n]
-        self.neg_M_inv = -M_inv
-        # S X - [0, y_d, 0] = [Gs | -t | G]
-        self.Gaug = Gaug = np.empty((m, 2 * n + 1))
-        self.Gs, self.neg_t, self.G = Gaug[:, :n], Gaug[:, n], Gaug[:, n + 1:]
-        self.GstT = Gaug[:, :n + 1].T  # [Gs | -t]^T
-        self.tG = Gaug[:, n:]  # [-t | G]: the residual is [-t | G] [1, f]
-        rho = priority_row_factors(problem, allocator.gamma)
-        # the factor of each entry's row in the shape of Gs (same-shape products are faster)
-        self.rho = np.ascontiguousarray(np.broadcast_to(rho[:, None], (m, n)))
-        top = problem.level_rows[0]
-        factors = np.zeros((2, m))
-        factors[0] = problem.row_weights
-        factors[1, top] = rho[top]
-        self.factors_sq = factors
-        self.scale = float(rho.max()) + allocator.effort
-        self.Gw = np.empty((m, n))
-        self.SQ = np.empty((m, n))
-        self.V = np.empty((2, n))
-        self.K = np.empty((n + 1, n))  # rows 0..n-1: H, row n: h
-        self.H, self.g = self.K[:n], self.K[n]
-        self.diag = self.H.reshape(-1)[:: n + 1]
-        self.e_x = problem.e_x.copy()
-        self.uniform = all(w == 1.0 for w in self.e_x.tolist())
-        self.effort_diag = np.empty(n)
-        self.no_rows = np.zeros((0, n))
+        # the arrays of the refilled problem, in the layout the builder gives them
+        self.G = np.empty((m, n))
+        self.term = np.empty(m)
+        self.target = np.empty(m)
+        self.Gs = np.empty((m, n))
+        self.squares = np.empty((m, n))
+        self.norms = np.empty(m)
+        self.row_weights = problem.row_weights
+        #: the hot path's plan of this structure (the same buffers and constants)
+        self.plan = plan = WeightedPlan(problem, allocator.gamma, allocator.effort)
+        self.H, self.g, self.diag = plan.H, plan.g, plan.diag
+        e_x = problem.e_x.copy()
+        self.uniform = e_x.tolist() == plan.ones
+        self.e_mu = e_x  # the effort weights (times mu per step into plan.effort_diag)
         limits = problem._limits
-        s_list = self.s_list
         #: per force: rate-limit step (N), lower and upper bound (N), force scale (N)
         self.steps = None if limits.step is None else tuple(zip(
-            limits.step.tolist(), limits.lower.tolist(), limits.upper.tolist(), s_list,
+            limits.step.tolist(), limits.lower.tolist(), limits.upper.tolist(), self.s_list,
             strict=True))
         self.lo, self.hi = problem.lo.tolist(), problem.hi.tolist()
         self.lo_x, self.hi_x = problem.lo_x.tolist(), problem.hi_x.tolist()
@@ -165,38 +147,41 @@ class FusedWeighted:
         iterations)``, the solver's answer the general path must judge (it does not solve
         that QP again, see :meth:`~varact.allocation.constrained.BackendAllocator._allocate_hot`).
         """
-        _dot(self.neg_M_inv, bias, self.X_bias)
-        _dot(S, self.XT, self.Gaug)
-        _subtract(self.neg_t, y, out=self.neg_t)
-        neg_t = self.neg_t.tolist()
-        if not math.isfinite(sum(neg_t)):
-            return None
-        Gs, Gw = self.Gs, self.Gw
-        _multiply(Gs, Gs, out=self.SQ)
-        V = _dot(self.factors_sq, self.SQ, self.V).tolist()
-        n = self.n
-        h_ref = sum(V[0]) / n
+        G, target, Gs, squares = self.G, self.target, self.Gs, self.squares
+        # the builder's rows: G = S M^-1 A, t = y_d + S (M^-1 n)
+        _dot(S, self.MinvA, G)
+        _dot(S, _dot(self.Minv, bias), self.term)
+        _add(y, self.term, out=target)
+        targets = target.tolist()
+        if not math.isfinite(sum(targets)):
+            return None  # the refill refuses it (GuidanceError)
+        # the problem's scaled rows, without the power of two (it cancels exactly)
+        _multiply(G, self.s, out=Gs)
+        _multiply(Gs, Gs, out=squares)
+        norms = _add.reduce(squares, 1, None, self.norms)
+        h_ref = float(self.row_weights @ norms) / self.n
         if not _SCALE_RANGE[0] < h_ref < _SCALE_RANGE[1]:
             return None
         limit = _TARGET_RANGE * math.sqrt(h_ref)
-        if not (-limit <= min(neg_t) and max(neg_t) <= limit):
+        if not (-limit <= min(targets) and max(targets) <= limit):
             return None
-        curvature = V[1]
-        largest = max(curvature)
-        scale = max(min(curvature), EFFORT_FLOOR * largest) if largest > 0 else h_ref
+        # the hot path's weighted QP (varact.allocation.hot_path.allocate_weighted)
+        plan = self.plan
         allocator = self.allocator
-        mu = allocator.effort * scale
-        _multiply(Gs, self.rho, out=Gw)
-        K = self.K
-        _dot(self.GstT, Gw, K)
-        inv = 1.0 / (h_ref * self.scale)
-        _multiply(K, inv, out=K)
-        diag = self.diag
+        mu = allocator.effort * effort_scale(squares, h_ref, plan, plan.rho_top)
+        Gw, H, g, diag = plan.Gw, self.H, self.g, self.diag
+        _multiply(Gs, plan.rho, Gw)
+        _dot(Gs.T, Gw, H)
         if self.uniform:
-            _add(diag, mu * inv, out=diag)
+            _add(diag, mu, diag)
         else:
-            _multiply(self.e_x, mu * inv, out=self.effort_diag)
-            _add(diag, self.effort_diag, out=diag)
+            _multiply(self.e_mu, mu, plan.effort_diag)
+            _add(diag, plan.effort_diag, diag)
+        _dot(plan.GwT, target, g)
+        top = h_ref * plan.scale
+        inv = 1.0 / top if top > 0 else 1.0
+        _multiply(H, inv, H)
+        _multiply(g, -inv, g)
         if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
             lo, hi, lo_x, hi_x = [], [], [], []
             for p, (step, low, high, s) in zip(previous.tolist(), self.steps,
@@ -222,7 +207,7 @@ class FusedWeighted:
             lo, hi, lo_x, hi_x = self.lo, self.hi, self.lo_x, self.hi_x
             lo_bound, hi_bound = self.lo_bound, self.hi_bound
         backend = allocator.backend
-        x, status, iterations = backend.solve_stacked(self.H, self.g, self.no_rows, hi_bound,
+        x, status, iterations = backend.solve_stacked(self.H, self.g, self.plan.no_rows, hi_bound,
                                                       lo_bound)
         if x is None or status != "optimal":
             return backend, x, status, iterations
@@ -242,8 +227,8 @@ class FusedWeighted:
             forces.append(force)
         if not math.isfinite(sum(forces)):  # an infinite bound let an infinite value pass
             return backend, x, status, iterations
-        one_forces = np.array([1.0, *forces])
-        residual = _dot(self.tG, one_forces)  # G f - t
-        command = one_forces[1:]
+        command = np.array(forces)
+        residual = G @ command  # as the controller computes it from a refilled problem
+        residual -= target
         allocator.stats["calls"] += 1
         return command, residual

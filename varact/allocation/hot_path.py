@@ -156,7 +156,11 @@ def _effort_scale(problem: AllocationProblem, plan: Any, weights: Array) -> floa
     The squared rows come from the problem (:attr:`AllocationProblem.squares`, the same
     values as the general path's ``rows * rows``).
     """
-    squares = problem._squares
+    return effort_scale(problem._squares, problem.h_ref, plan, weights)
+
+
+def effort_scale(squares: Array, h_ref: float, plan: Any, weights: Array) -> float:
+    """The effort curvature ``h_1`` from the squared rows (see :func:`_effort_scale`)."""
     factors = plan.top_list
     if factors is not None:  # few values: c_j = sum_r rho_r Gs_rj^2 in Python floats
         rows = squares.tolist()
@@ -169,7 +173,7 @@ def _effort_scale(problem: AllocationProblem, plan: Any, weights: Array) -> floa
         values = curvature.tolist()
     largest = max(values)
     if not largest > 0:
-        return problem.h_ref
+        return h_ref
     return max(min(values), EFFORT_FLOOR * largest)
 
 
