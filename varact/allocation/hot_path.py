@@ -68,8 +68,7 @@ class WeightedPlan:
     """
 
     __slots__ = ("Gw", "GwT", "H", "curvature", "diag", "effort_diag", "g", "no_rows", "ones",
-                 "rho", "rho_top", "scale", "top", "top_list", "uniform", "weights",
-                 "whole_top")
+                 "rho", "rho_top", "scale", "top", "uniform", "weights", "whole_top")
 
     def __init__(self, problem: AllocationProblem, gamma: float, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -97,8 +96,6 @@ class WeightedPlan:
         self.uniform = False
         self.ones = [1.0] * nx
         self.GwT = self.Gw.T
-        #: the priority-1 row factors as floats (the effort curvature in Python when small)
-        self.top_list = self.rho_top.tolist() if top.stop * nx <= _PYTHON_CHECK else None
 
 
 class BandedPlan:
@@ -113,8 +110,8 @@ class BandedPlan:
     """
 
     __slots__ = ("C", "H", "bl", "bl_c", "bl_x", "bu", "bu_c", "bu_x", "curvature",
-                 "diag", "h", "norms", "norms_col", "ones", "scale", "top", "top_list", "uniform",
-                 "w_top", "weights", "whole_top")
+                 "diag", "h", "norms", "norms_col", "ones", "scale", "top", "uniform", "w_top",
+                 "weights", "whole_top")
 
     def __init__(self, problem: AllocationProblem, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -138,7 +135,6 @@ class BandedPlan:
         self.weights: Array | None = None  # the effort weights last seen, and whether all 1
         self.uniform = False
         self.ones = [1.0] * nx
-        self.top_list = self.w_top.tolist() if top.stop * nx <= _PYTHON_CHECK else None
 
 
 def _solve(backend: Any, H: Array, h: Array, C: Array, bu: Array, bl: Array, nx: int):
@@ -160,17 +156,15 @@ def _effort_scale(problem: AllocationProblem, plan: Any, weights: Array) -> floa
 
 
 def effort_scale(squares: Array, h_ref: float, plan: Any, weights: Array) -> float:
-    """The effort curvature ``h_1`` from the squared rows (see :func:`_effort_scale`)."""
-    factors = plan.top_list
-    if factors is not None:  # few values: c_j = sum_r rho_r Gs_rj^2 in Python floats
-        rows = squares.tolist()
-        values = [factors[0] * q for q in rows[0]]
-        for factor, row in zip(factors[1:], rows[1:], strict=False):  # the top rows
-            values = [c + factor * q for c, q in zip(values, row, strict=True)]
-    else:
-        curvature = plan.curvature
-        _dot(weights, squares if plan.whole_top else squares[plan.top], curvature)
-        values = curvature.tolist()
+    """The effort curvature ``h_1`` from the squared rows (see :func:`_effort_scale`).
+
+    The product is the general path's (``factors @ (rows * rows)``, BLAS): summed in Python
+    it differs in the last bit for some problems, and with the small relative effort one bit
+    of ``H`` can move the forces of an over-actuated problem far more than round-off.
+    """
+    curvature = plan.curvature
+    _dot(weights, squares if plan.whole_top else squares[plan.top], curvature)
+    values = curvature.tolist()
     largest = max(values)
     if not largest > 0:
         return h_ref
