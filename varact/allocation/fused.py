@@ -35,7 +35,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from varact.allocation.hot_path import WeightedPlan, effort_scale
+from varact.allocation.formulation import EFFORT_FLOOR
+from varact.allocation.hot_path import WeightedPlan
 from varact.allocation.problem import AllocationProblem
 from varact.allocation.solution_check import FEASIBILITY_TOL
 
@@ -49,7 +50,7 @@ _SCALE_RANGE = (1e-200, 1e200)
 #: above 1e100 times ``max |Gs|``)
 _TARGET_RANGE = 1e50
 
-_add, _dot, _multiply = np.add, np.dot, np.multiply
+_add, _dot, _multiply, _subtract = np.add, np.dot, np.multiply, np.subtract
 
 
 class FusedWeighted:
@@ -68,9 +69,10 @@ class FusedWeighted:
         ``M^-1`` (r x r) and ``M^-1 A`` (r x n), fixed for the object's life.
     """
 
-    __slots__ = ("G", "Gs", "H", "MinvA", "Minv", "allocator", "diag", "e_mu", "g", "hi",
+    __slots__ = ("G", "Gs", "GsT", "H", "K", "MinvA", "allocator", "diag", "e_mu", "g", "hi",
                  "hi_bound", "hi_x", "lo", "lo_bound", "lo_x", "n", "norms", "plan", "row_weights",
-                 "s", "s_list", "squares", "steps", "target", "term", "uniform")
+                 "neg_Minv", "s", "s_list", "squares", "squares_top", "steps", "target", "term",
+                 "uniform")
 
     def __init__(self, allocator: Any, problem: AllocationProblem, M_inv: Array,
                  M_inv_A: Array) -> None:
@@ -78,7 +80,7 @@ class FusedWeighted:
         m = problem.G.shape[0]
         self.allocator = allocator
         self.n = n
-        self.Minv, self.MinvA = M_inv, M_inv_A
+        self.neg_Minv, self.MinvA = -M_inv, M_inv_A
         s = problem.scale_x
         self.s = s
         self.s_list = s.tolist()
@@ -92,7 +94,12 @@ class FusedWeighted:
         self.row_weights = problem.row_weights
         #: the hot path's plan of this structure (the same buffers and constants)
         self.plan = plan = WeightedPlan(problem, allocator.gamma, allocator.effort)
-        self.H, self.g, self.diag = plan.H, plan.g, plan.diag
+        #: H (first rows) and h (last row) in one buffer, scaled by one product
+        self.K = np.empty((n + 1, n))
+        self.H, self.g = self.K[:n], self.K[n]
+        self.diag = self.H.reshape(-1)[:: n + 1]
+        self.GsT = self.Gs.T
+        self.squares_top = self.squares if plan.whole_top else self.squares[plan.top]
         e_x = problem.e_x.copy()
         self.uniform = e_x.tolist() == plan.ones
         self.e_mu = e_x  # the effort weights (times mu per step into plan.effort_diag)
@@ -148,10 +155,10 @@ class FusedWeighted:
         that QP again, see :meth:`~varact.allocation.constrained.BackendAllocator._allocate_hot`).
         """
         G, target, Gs, squares = self.G, self.target, self.Gs, self.squares
-        # the builder's rows: G = S M^-1 A, t = y_d + S (M^-1 n)
+        # the builder's rows: G = S M^-1 A, t = y_d + S (M^-1 n), kept negated (-t, exactly)
         _dot(S, self.MinvA, G)
-        _dot(S, _dot(self.Minv, bias), self.term)
-        _add(y, self.term, out=target)
+        _dot(S, _dot(self.neg_Minv, bias), self.term)  # -(S M^-1 n)
+        _subtract(self.term, y, out=target)  # -t
         targets = target.tolist()
         if not math.isfinite(sum(targets)):
             return None  # the refill refuses it (GuidanceError)
@@ -168,20 +175,22 @@ class FusedWeighted:
         # the hot path's weighted QP (varact.allocation.hot_path.allocate_weighted)
         plan = self.plan
         allocator = self.allocator
-        mu = allocator.effort * effort_scale(squares, h_ref, plan, plan.rho_top)
+        curvature = _dot(plan.rho_top, self.squares_top, plan.curvature).tolist()
+        largest = max(curvature)  # effort_scale, on the rows of this buffer
+        scale = max(min(curvature), EFFORT_FLOOR * largest) if largest > 0 else h_ref
+        mu = allocator.effort * scale
         Gw, H, g, diag = plan.Gw, self.H, self.g, self.diag
         _multiply(Gs, plan.rho, Gw)
-        _dot(Gs.T, Gw, H)
+        _dot(self.GsT, Gw, H)
         if self.uniform:
             _add(diag, mu, diag)
         else:
             _multiply(self.e_mu, mu, plan.effort_diag)
             _add(diag, plan.effort_diag, diag)
-        _dot(plan.GwT, target, g)
+        _dot(plan.GwT, target, g)  # -(Gw^T t): negating a product and a sum is exact
         top = h_ref * plan.scale
         inv = 1.0 / top if top > 0 else 1.0
-        _multiply(H, inv, H)
-        _multiply(g, -inv, g)
+        _multiply(self.K, inv, self.K)  # H * inv and (Gw^T t) * -inv in one product
         if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
             lo, hi, lo_x, hi_x = [], [], [], []
             for p, (step, low, high, s) in zip(previous.tolist(), self.steps,
@@ -229,6 +238,6 @@ class FusedWeighted:
             return backend, x, status, iterations
         command = np.array(forces)
         residual = G @ command  # as the controller computes it from a refilled problem
-        residual -= target
+        residual += target  # G f - t
         allocator.stats["calls"] += 1
         return command, residual
