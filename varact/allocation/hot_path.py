@@ -52,7 +52,7 @@ def _uniform(plan: Any, weights: Array) -> bool:
     """True when every effort weight is 1 (remembered for the last weight array seen)."""
     if weights is not plan.weights:
         plan.weights = weights
-        plan.uniform = all(w == 1.0 for w in weights.tolist())
+        plan.uniform = weights.tolist() == plan.ones
     return plan.uniform
 
 
@@ -67,14 +67,16 @@ class WeightedPlan:
         The allocator's level ratio and relative effort.
     """
 
-    __slots__ = ("Gw", "H", "curvature", "diag", "effort_diag", "g", "no_rows", "rho",
-                 "rho_top", "scale", "top", "uniform", "weights", "whole_top")
+    __slots__ = ("Gw", "GwT", "H", "curvature", "diag", "effort_diag", "g", "no_rows", "ones",
+                 "rho", "rho_top", "scale", "top", "uniform", "weights", "whole_top")
 
     def __init__(self, problem: AllocationProblem, gamma: float, effort: float) -> None:
         m, nx = problem.Gs.shape
         factors = priority_row_factors(problem, gamma)
         top = problem.level_rows[0]
-        self.rho = np.ascontiguousarray(factors[:, None])
+        # the factor of each entry's row, in the shape of Gs (a same-shape product is about twice
+        # as fast as a broadcast one; the products are the same)
+        self.rho = np.ascontiguousarray(np.broadcast_to(factors[:, None], (m, nx)))
         self.rho_top = factors[top].copy()
         self.top = top
         self.whole_top = top.start == 0 and top.stop == m
@@ -92,6 +94,8 @@ class WeightedPlan:
         self.no_rows = np.zeros((0, nx))
         self.weights: Array | None = None  # the effort weights last seen, and whether all 1
         self.uniform = False
+        self.ones = [1.0] * nx
+        self.GwT = self.Gw.T
 
 
 class BandedPlan:
@@ -106,8 +110,8 @@ class BandedPlan:
     """
 
     __slots__ = ("C", "H", "bl", "bl_c", "bl_x", "bu", "bu_c", "bu_x", "curvature",
-                 "diag", "h", "norms", "norms_col", "scale", "top", "uniform", "w_top", "weights",
-                 "whole_top")
+                 "diag", "h", "norms", "norms_col", "ones", "scale", "top", "uniform", "w_top",
+                 "weights", "whole_top")
 
     def __init__(self, problem: AllocationProblem, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -130,6 +134,7 @@ class BandedPlan:
         self.curvature = np.empty(nx)
         self.weights: Array | None = None  # the effort weights last seen, and whether all 1
         self.uniform = False
+        self.ones = [1.0] * nx
 
 
 def _solve(backend: Any, H: Array, h: Array, C: Array, bu: Array, bl: Array, nx: int):
@@ -147,13 +152,22 @@ def _effort_scale(problem: AllocationProblem, plan: Any, weights: Array) -> floa
     The squared rows come from the problem (:attr:`AllocationProblem.squares`, the same
     values as the general path's ``rows * rows``).
     """
-    squares = problem._squares
+    return effort_scale(problem._squares, problem.h_ref, plan, weights)
+
+
+def effort_scale(squares: Array, h_ref: float, plan: Any, weights: Array) -> float:
+    """The effort curvature ``h_1`` from the squared rows (see :func:`_effort_scale`).
+
+    The product is the general path's (``factors @ (rows * rows)``, BLAS): summed in Python
+    it differs in the last bit for some problems, and with the small relative effort one bit
+    of ``H`` can move the forces of an over-actuated problem far more than round-off.
+    """
     curvature = plan.curvature
     _dot(weights, squares if plan.whole_top else squares[plan.top], curvature)
     values = curvature.tolist()
     largest = max(values)
     if not largest > 0:
-        return problem.h_ref
+        return h_ref
     return max(min(values), EFFORT_FLOOR * largest)
 
 
@@ -171,6 +185,11 @@ def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status:
     if x is None or status != "optimal":
         return allocator.backend, x, status, -1
     nx = x.shape[0]
+    if nx == problem.n and not C.shape[0] and nx <= _PYTHON_CHECK:
+        forces = _checked_forces(x, bl, bu, problem)
+        if forces is None:
+            return allocator.backend, x, status, -1
+        return _result(allocator, problem, forces, started, solving)
     checked = False
     if nx + C.shape[0] <= _PYTHON_CHECK:
         # NaN fails every comparison; an infinite value passes only an infinite bound, and
@@ -196,6 +215,40 @@ def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status:
         return allocator.backend, x, status, -1
     _maximum(forces, problem.lo, out=forces)
     _minimum(forces, problem.hi, out=forces)
+    return _result(allocator, problem, forces, started, solving)
+
+
+def _checked_forces(x: Array, bl: Array, bu: Array, problem: AllocationProblem) -> Array | None:
+    """The forces of ``x`` (every force free, no constraint rows), or None if ``x`` fails.
+
+    What :func:`_finish` does, in one Python loop: the absolute bound test (else None: the
+    general check decides), ``x * scale_x`` and the guard's clip to ``[lo, hi]``, the same
+    floating-point operations. None also for non-finite forces.
+    """
+    tol = FEASIBILITY_TOL
+    forces = []
+    for value, low_x, high_x, s, low, high in zip(x.tolist(), bl.tolist(), bu.tolist(),
+                                                  problem.scale_x.tolist(), problem.lo.tolist(),
+                                                  problem.hi.tolist(), strict=True):
+        # NaN fails every comparison; an infinite value passes only an infinite bound, and
+        # then makes the forces non-finite (refused below)
+        if not low_x - tol <= value <= high_x + tol:
+            return None
+        force = value * s
+        if force < low:  # lo <= hi: max(min(...)) written out
+            force = low
+        elif force > high:
+            force = high
+        forces.append(force)
+    total = sum(forces)
+    if total - total != 0.0:
+        return None
+    return np.array(forces)
+
+
+def _result(allocator: Any, problem: AllocationProblem, forces: Array, started: float,
+            solving: float) -> AllocationResult:
+    """The optimal result of the hot path (counted in the allocator's stats)."""
     notes = problem.notes
     if notes:
         notes = tuple(dict.fromkeys(notes))
@@ -218,7 +271,7 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     Gs = problem.Gs
     structure = problem.structure
     last = allocator._last_plan
-    if last[0] is structure:  # the same problem refilled, or one of its structure
+    if last[0] is structure or last[0] == structure:  # the last structure (tuples: no hash)
         plan = last[1]
     else:
         plan = allocator._plans.get(structure)
@@ -236,7 +289,7 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     else:
         _multiply(e_x, mu, plan.effort_diag)
         _add(diag, plan.effort_diag, diag)
-    _dot(Gw.T, problem.ts, g)
+    _dot(plan.GwT, problem.ts, g)
     if problem.has_preferred:
         g += mu * (e_x * problem.xp)
     top = problem.h_ref * plan.scale
@@ -270,7 +323,7 @@ def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
         return None
     structure = problem.structure
     last = allocator._last_plan
-    if last[0] is structure:  # the same problem refilled, or one of its structure
+    if last[0] is structure or last[0] == structure:  # the last structure (tuples: no hash)
         plan = last[1]
     else:
         plan = allocator._plans.get(structure)

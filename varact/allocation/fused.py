@@ -1,0 +1,243 @@
+"""``qp``'s weighted QP straight from the guidance selections: the controller's fused step.
+
+Within one task structure and one efficiency vector ``d`` a controller's problem has
+``G = S M^-1 A`` and ``t = y_d + S M^-1 n`` (``S`` the stacked task selections, ``y_d`` their
+targets, ``n`` the bias). :class:`FusedWeighted` goes from ``S``, ``y_d``, ``n`` and the
+previous command to the forces with the floating-point operations of
+:meth:`ProblemWorkspace.refill <varact.control.workspace.ProblemWorkspace.refill>` followed by
+the hot path of ``qp`` (:func:`~varact.allocation.hot_path.allocate_weighted`), so the forces
+are the same to the last bit, but without an :class:`AllocationProblem` or a result object:
+
+- the rows, targets, squared rows and ``h_ref`` into buffers of the builder's layout;
+- no division by the power of two near ``max |Gs|`` the problem applies to its rows and
+  targets: every term of ``H``, ``h``, ``h_ref`` and the effort curvature is quadratic in them,
+  so that exact scaling cancels (the fused step takes task scales where it is exact: ``h_ref``
+  between 1e-200 and 1e200, else the general path);
+- the rate-limit window, the bound check of the solver's answer and the guard's clip in Python
+  floats (the same operations).
+
+Bit-identity matters here beyond tidiness: with its small relative effort (1e-8) the weighted
+QP of a vehicle with more forces than task rows is steered in its null space by that effort,
+so a round-off change in ``H`` can move the forces by far more than round-off and a closed
+loop then drifts apart.
+
+Whatever is unusual goes back to the caller, which takes the general path: a non-finite or
+huge target, a task scale out of range, a pinned rate-limit window, a solver answer that is not
+optimal or lies outside its bounds (never clipped into place: the general path judges that
+same answer, see :meth:`FusedWeighted.allocate`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from varact.allocation.formulation import EFFORT_FLOOR
+from varact.allocation.hot_path import WeightedPlan
+from varact.allocation.problem import AllocationProblem
+from varact.allocation.solution_check import FEASIBILITY_TOL
+
+__all__ = ["FusedWeighted"]
+
+Array = NDArray[np.float64]
+
+#: task scales (``h_ref`` unnormalised) the fused step takes; others take the general path
+_SCALE_RANGE = (1e-200, 1e200)
+#: largest ``max |t| / sqrt(h_ref)`` the fused step takes (the general path refuses targets
+#: above 1e100 times ``max |Gs|``)
+_TARGET_RANGE = 1e50
+
+_add, _dot, _multiply, _subtract = np.add, np.dot, np.multiply, np.subtract
+
+
+class FusedWeighted:
+    """``qp`` weighted for one task structure and one ``d``: from ``S``, ``y_d``, bias, previous.
+
+    Build it with :meth:`for_problem` (None when the fused step does not apply).
+
+    Parameters
+    ----------
+    allocator
+        The ``qp`` allocator (weighted, on its hot path).
+    problem
+        The first problem of the structure (built by the general builder): limits, weights,
+        efficiencies, force scale.
+    M_inv, M_inv_A
+        ``M^-1`` (r x r) and ``M^-1 A`` (r x n), fixed for the object's life.
+    """
+
+    __slots__ = ("G", "Gs", "GsT", "H", "K", "MinvA", "allocator", "diag", "e_mu", "g", "hi",
+                 "hi_bound", "hi_x", "lo", "lo_bound", "lo_x", "n", "norms", "plan", "row_weights",
+                 "neg_Minv", "s", "s_list", "squares", "squares_top", "steps", "target", "term",
+                 "uniform")
+
+    def __init__(self, allocator: Any, problem: AllocationProblem, M_inv: Array,
+                 M_inv_A: Array) -> None:
+        n = problem.n
+        m = problem.G.shape[0]
+        self.allocator = allocator
+        self.n = n
+        self.neg_Minv, self.MinvA = -M_inv, M_inv_A
+        s = problem.scale_x
+        self.s = s
+        self.s_list = s.tolist()
+        # the arrays of the refilled problem, in the layout the builder gives them
+        self.G = np.empty((m, n))
+        self.term = np.empty(m)
+        self.target = np.empty(m)
+        self.Gs = np.empty((m, n))
+        self.squares = np.empty((m, n))
+        self.norms = np.empty(m)
+        self.row_weights = problem.row_weights
+        #: the hot path's plan of this structure (the same buffers and constants)
+        self.plan = plan = WeightedPlan(problem, allocator.gamma, allocator.effort)
+        #: H (first rows) and h (last row) in one buffer, scaled by one product
+        self.K = np.empty((n + 1, n))
+        self.H, self.g = self.K[:n], self.K[n]
+        self.diag = self.H.reshape(-1)[:: n + 1]
+        self.GsT = self.Gs.T
+        self.squares_top = self.squares if plan.whole_top else self.squares[plan.top]
+        e_x = problem.e_x.copy()
+        self.uniform = e_x.tolist() == plan.ones
+        self.e_mu = e_x  # the effort weights (times mu per step into plan.effort_diag)
+        limits = problem._limits
+        #: per force: rate-limit step (N), lower and upper bound (N), force scale (N)
+        self.steps = None if limits.step is None else tuple(zip(
+            limits.step.tolist(), limits.lower.tolist(), limits.upper.tolist(), self.s_list,
+            strict=True))
+        self.lo, self.hi = problem.lo.tolist(), problem.hi.tolist()
+        self.lo_x, self.hi_x = problem.lo_x.tolist(), problem.hi_x.tolist()
+        self.lo_bound, self.hi_bound = problem.lo_x.copy(), problem.hi_x.copy()
+
+    @classmethod
+    def for_problem(cls, allocator: Any, problem: AllocationProblem, M_inv: Array,
+                    M_inv_A: Array) -> FusedWeighted | None:
+        """The fused step for ``problem``'s structure, or None when it does not apply.
+
+        It applies to ``qp`` weighted on its hot path (its own class, an exact backend with
+        DAQP's stacked call) and a problem with efficiencies and no lost force, dead zone,
+        L1 effort or preferred force.
+        """
+        from varact.allocation.qp import PrioritisedQP
+
+        if type(allocator).allocate is not PrioritisedQP.allocate or not allocator._hot:
+            return None
+        if not allocator._hot_path_applies(problem):
+            return None
+        if problem.efficiency is None or problem.free.size != problem.n \
+                or problem.has_preferred or problem.G.shape[0] == 0:
+            return None
+        if getattr(allocator.backend, "solve_stacked", None) is None:
+            return None
+        return cls(allocator, problem, M_inv, M_inv_A)
+
+    def allocate(self, S: Array, y: Array, bias: Array, previous: Array | None
+                 ) -> tuple[Array, Array] | tuple[Any, ...] | None:
+        """The forces for this step, or what the general path needs to decide.
+
+        Parameters
+        ----------
+        S, y
+            The tasks' selections (m x r) and targets (m,), stacked in priority order.
+        bias
+            The bias ``n`` (r,).
+        previous
+            The previous command (N) (n,), for the rate-limit window.
+
+        Returns
+        -------
+        ``(forces, residual)`` (N, and ``G f - t`` in priority order); or ``None`` when the
+        general path must take this step from the start; or ``(backend, x, status,
+        iterations)``, the solver's answer the general path must judge (it does not solve
+        that QP again, see :meth:`~varact.allocation.constrained.BackendAllocator._allocate_hot`).
+        """
+        G, target, Gs, squares = self.G, self.target, self.Gs, self.squares
+        # the builder's rows: G = S M^-1 A, t = y_d + S (M^-1 n), kept negated (-t, exactly)
+        _dot(S, self.MinvA, G)
+        _dot(S, _dot(self.neg_Minv, bias), self.term)  # -(S M^-1 n)
+        _subtract(self.term, y, out=target)  # -t
+        targets = target.tolist()
+        if not math.isfinite(sum(targets)):
+            return None  # the refill refuses it (GuidanceError)
+        # the problem's scaled rows, without the power of two (it cancels exactly)
+        _multiply(G, self.s, out=Gs)
+        _multiply(Gs, Gs, out=squares)
+        norms = _add.reduce(squares, 1, None, self.norms)
+        h_ref = float(self.row_weights @ norms) / self.n
+        if not _SCALE_RANGE[0] < h_ref < _SCALE_RANGE[1]:
+            return None
+        limit = _TARGET_RANGE * math.sqrt(h_ref)
+        if not (-limit <= min(targets) and max(targets) <= limit):
+            return None
+        # the hot path's weighted QP (varact.allocation.hot_path.allocate_weighted)
+        plan = self.plan
+        allocator = self.allocator
+        curvature = _dot(plan.rho_top, self.squares_top, plan.curvature).tolist()
+        largest = max(curvature)  # effort_scale, on the rows of this buffer
+        scale = max(min(curvature), EFFORT_FLOOR * largest) if largest > 0 else h_ref
+        mu = allocator.effort * scale
+        Gw, H, g, diag = plan.Gw, self.H, self.g, self.diag
+        _multiply(Gs, plan.rho, Gw)
+        _dot(self.GsT, Gw, H)
+        if self.uniform:
+            _add(diag, mu, diag)
+        else:
+            _multiply(self.e_mu, mu, plan.effort_diag)
+            _add(diag, plan.effort_diag, diag)
+        _dot(plan.GwT, target, g)  # -(Gw^T t): negating a product and a sum is exact
+        top = h_ref * plan.scale
+        inv = 1.0 / top if top > 0 else 1.0
+        _multiply(self.K, inv, self.K)  # H * inv and (Gw^T t) * -inv in one product
+        if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
+            lo, hi, lo_x, hi_x = [], [], [], []
+            for p, (step, low, high, s) in zip(previous.tolist(), self.steps,
+                                              strict=True):
+                a = p - step  # lower <= upper: clip(a, lower, upper) written out
+                if a < low:
+                    a = low
+                elif a > high:
+                    a = high
+                b = p + step
+                if b < low:
+                    b = low
+                elif b > high:
+                    b = high
+                if a == b:  # pinned: maybe a rate-limit conflict to report
+                    return None
+                lo.append(a)
+                hi.append(b)
+                lo_x.append(a / s)
+                hi_x.append(b / s)
+            lo_bound, hi_bound = np.array(lo_x), np.array(hi_x)  # DAQP keeps them until the
+        else:  # next call: new arrays
+            lo, hi, lo_x, hi_x = self.lo, self.hi, self.lo_x, self.hi_x
+            lo_bound, hi_bound = self.lo_bound, self.hi_bound
+        backend = allocator.backend
+        x, status, iterations = backend.solve_stacked(self.H, self.g, self.plan.no_rows, hi_bound,
+                                                      lo_bound)
+        if x is None or status != "optimal":
+            return backend, x, status, iterations
+        tol = FEASIBILITY_TOL
+        forces = []
+        for value, low_x, high_x, low, high, s in zip(x.tolist(), lo_x, hi_x, lo, hi,
+                                                      self.s_list, strict=True):
+            # NaN fails the test; the general (relative) check and the general path judge
+            # whatever fails it
+            if not low_x - tol <= value <= high_x + tol:
+                return backend, x, status, iterations
+            force = value * s
+            if force < low:  # the guard of Allocator.allocate: round-off only
+                force = low
+            elif force > high:
+                force = high
+            forces.append(force)
+        if not math.isfinite(sum(forces)):  # an infinite bound let an infinite value pass
+            return backend, x, status, iterations
+        command = np.array(forces)
+        residual = G @ command  # as the controller computes it from a refilled problem
+        residual += target  # G f - t
+        allocator.stats["calls"] += 1
+        return command, residual
