@@ -105,8 +105,8 @@ class BandedPlan:
     ----------
     problem
         A problem of the structure.
-    effort, band
-        The allocator's relative effort and band half-width.
+    effort
+        The allocator's relative effort.
     """
 
     __slots__ = ("C", "H", "bl", "bl_c", "bl_x", "bu", "bu_c", "bu_x", "curvature",

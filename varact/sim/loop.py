@@ -105,6 +105,11 @@ def simulate(
 ) -> SimulationResult:
     """Simulate path following in closed loop.
 
+    Every step the controller is handed ``vehicle.measured_state(t, state)`` (the state plus
+    the vehicle's ``state_noise``, if any; the state itself otherwise), and the plant
+    integrates the true state. The recorded state columns are the true state; the path errors
+    (``y1``, ...) are those the controller computed from the measured state.
+
     Parameters
     ----------
     vehicle
@@ -156,11 +161,6 @@ def simulate(
     current_observer
         Optional :class:`~varact.control.CurrentObserver` handed to the controller (an
         unknown constant current estimated on line; see ``docs/currents.md``).
-
-    Every step the controller is handed ``vehicle.measured_state(t, state)`` (the state plus
-    the vehicle's ``state_noise``, if any; the state itself otherwise), and the plant
-    integrates the true state. The recorded state columns are the true state; the path errors
-    (``y1``, ...) are those the controller computed from the measured state.
 
     Returns
     -------
