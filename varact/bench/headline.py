@@ -241,7 +241,8 @@ def headline(steps: int = 1500, rounds: int = 3, solver: str = "daqp") -> list[H
         HeadlineRow("  of which problem refill + qp.allocate", *stats["allocation"][:2],
                     float("nan")),
         HeadlineRow("problem from the tasks: ProblemBuilder.build (new objects)", *stats["build"]),
-        HeadlineRow("problem from the tasks: ProblemWorkspace.refill (in place)",
+        HeadlineRow("problem from the tasks: ProblemWorkspace.refill (in place; the step "
+                    "uses it where the fused qp step does not apply)",
                     *stats["refill"]),
         HeadlineRow(f"qp.allocate, built problem ({solver})", *stats["qp"],
                     *stats["bare_qp"][:2], "<= 3x"),
