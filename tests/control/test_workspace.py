@@ -139,3 +139,16 @@ def test_a_pickled_refilled_problem_refills_like_a_fresh_one():
         copy.target[...] = workspace.problem.target
         copy._refresh(previous)
         _assert_same_problem(copy, builder.build(tasks, bias, A, previous, d))
+
+
+def test_structures_with_per_row_weights_compare():
+    """A task weighted row by row (an array) makes a structure ``==`` can still compare."""
+    from varact.control.workspace import structure_of
+
+    S = np.eye(3)[:2]
+    first = (Task("course", S, np.zeros(2), priority=1, weight=np.array([1.0, 2.0])),)
+    same = (Task("course", S, np.ones(2), priority=1, weight=np.array([1.0, 2.0])),)
+    other = (Task("course", S, np.zeros(2), priority=1, weight=np.array([1.0, 3.0])),)
+    assert structure_of(first) == structure_of(same)
+    assert structure_of(first) != structure_of(other)
+    assert structure_of(first) != structure_of((Task("course", S, np.zeros(2), priority=1),))

@@ -30,8 +30,20 @@ Array = NDArray[np.float64]
 
 
 def structure_of(tasks: tuple[Any, ...]) -> tuple[Any, ...]:
-    """What must stay the same for a problem to be refilled: names, rows, priorities, weights."""
-    return tuple([(task.name, len(task.S), task.priority, task.weight) for task in tasks])
+    """What must stay the same for a problem to be refilled: names, rows, priorities, weights.
+
+    A per-row weight (an array) enters as the tuple of its values, so two structures compare
+    with ``==`` whatever their weights are.
+    """
+    return tuple([(task.name, len(task.S), task.priority, _weight_key(task.weight))
+                  for task in tasks])
+
+
+def _weight_key(weight: Any) -> Any:
+    """A task's weight as a value ``==`` can compare: a number, or a tuple of numbers."""
+    if type(weight) is float or type(weight) is int:
+        return weight
+    return tuple(np.ravel(np.asarray(weight, dtype=float)).tolist())
 
 
 class ProblemWorkspace:
