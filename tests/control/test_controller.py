@@ -194,3 +194,27 @@ def test_registered_plain_function_gets_a_fresh_problem_every_step():
         allocation.unregister("keeps-problems-test")
     assert len(seen) == 2 and seen[0] is not seen[1]
     assert not np.array_equal(seen[0].target, seen[1].target)  # the first was not overwritten
+
+
+def test_set_memory_moves_the_target_and_the_rate_window_and_keeps_the_law():
+    controller, vehicle = _controller()
+    controller.step(0.0, START, np.ones(3))
+    law = controller.follower.mode
+    controller.set_memory(3.0, [1.0, -1.0, 0.5])
+    assert controller.s == 3.0 and controller.follower.mode == law
+    np.testing.assert_array_equal(controller.previous_command, [1.0, -1.0, 0.5])
+    out = controller.step(0.01, START, np.ones(3))
+    assert out.errors.s == 3.0 and not out.law_changed
+    step = vehicle.rate_limits * controller.dt
+    assert (np.abs(out.forces - [1.0, -1.0, 0.5]) <= step + 1e-12).all()
+    # the same step as a controller reset to that memory (no warm start matters for daqp)
+    fresh, _ = _controller()
+    fresh.step(0.0, START, np.ones(3))
+    fresh.reset(s=3.0, previous_command=[1.0, -1.0, 0.5])
+    np.testing.assert_allclose(fresh.step(0.01, START, np.ones(3)).forces, out.forces,
+                               rtol=0, atol=1e-9)
+    for bad, name in (((math.nan, [0.0, 0.0, 0.0]), "s"),
+                      ((1.0, [0.0, 0.0]), "previous_command"),
+                      ((1.0, [0.0, math.inf, 0.0]), "previous_command")):
+        with pytest.raises(ValidationError, match=name):
+            controller.set_memory(*bad)

@@ -255,6 +255,23 @@ class Controller:
         else:  # the follower starts afresh at the first step, from that step's state
             self.follower.s = None
 
+    def set_memory(self, s: float, previous_command: ArrayLike) -> None:
+        """Put the controller's memory where the caller keeps it.
+
+        For a loop that carries these two states itself, as the python-control I/O system does
+        (:func:`varact.interop.controller_iosystem`). Unlike :meth:`reset`, the law, the
+        selector's state and the solver's warm start are kept.
+
+        Parameters
+        ----------
+        s
+            The virtual target's arc length [m].
+        previous_command
+            The thrust commanded at the last step [N] (n,), from which rate limits count.
+        """
+        self.follower.s = as_finite_float("s", s)
+        self._previous = as_finite_array("previous_command", previous_command, (self.n,)).copy()
+
     @property
     def s(self) -> float | None:
         """The virtual target's arc length [m] (None before the first step)."""

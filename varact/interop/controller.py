@@ -98,8 +98,7 @@ class SteppedController:
         if hit is not None:
             return hit
         controller = self.controller
-        controller.follower.s = float(s)
-        controller._previous = np.array(previous_command, dtype=float)
+        controller.set_memory(s, previous_command)
         out = controller.step(t, state, efficiency)
         result = (out, float(controller.follower.s))
         self._cache[key] = result
