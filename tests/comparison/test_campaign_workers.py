@@ -33,19 +33,28 @@ def test_an_item_that_kills_its_worker_is_reported_and_the_others_kept():
     assert results == [2, 4, ("lost", "die", 2), 6, 8, 10]
 
 
-def _kill_a_worker_at_the_first_result(killed: list[int]):
-    """A ``run_library(progress=...)`` hook: kill one pool worker when the first run is back,
-    so at least one run is finished (and must be kept) while others are still running."""
+def _dying_once(marker, scenario: str, allocator: str):
+    """``campaign.execute`` whose first attempt at one run kills its worker process at once.
 
-    def progress(total: int):
-        def on_result(run) -> None:
-            children = multiprocessing.active_children()
-            if not killed and children:
-                killed.append(children[0].pid)
-                os.kill(children[0].pid, signal.SIGKILL)
-        return on_result
+    The worker dies when it starts that run, never while it sends a result back: a worker
+    killed half-way through writing its result to the pool's pipe leaves the reading thread
+    of :class:`concurrent.futures.ProcessPoolExecutor` waiting for the rest of the message
+    for ever (a killer that picks a worker from outside cannot avoid that moment). The
+    retried run finds the marker and runs normally. The pool's workers are forked, so they
+    run this replacement; pickled by reference, it travels as ``campaign.execute``.
+    """
+    from varact.sim import campaign
 
-    return progress
+    original = campaign.execute
+
+    def execute(spec):
+        if (spec.scenario, spec.allocator) == (scenario, allocator) and not marker.exists():
+            marker.write_text(str(os.getpid()))
+            os.kill(os.getpid(), signal.SIGKILL)
+        return original(spec)
+
+    execute.__module__, execute.__qualname__ = campaign.__name__, "execute"
+    return execute
 
 
 def _numbers(campaign):
@@ -55,16 +64,24 @@ def _numbers(campaign):
 
 
 @pytest.mark.slow
-def test_killing_a_worker_keeps_finished_runs_and_retries_the_lost_ones():
+def test_killing_a_worker_keeps_finished_runs_and_retries_the_lost_ones(tmp_path, monkeypatch):
+    if multiprocessing.get_start_method() != "fork":
+        pytest.skip("the replacement of campaign.execute reaches forked workers only")
+    from varact.sim import campaign
+
     serial = run_library(*SPECS, duration=6.0)
-    killed: list[int] = []
-    parallel = run_library(*SPECS, duration=6.0, workers=2,
-                           progress=_kill_a_worker_at_the_first_result(killed))
-    assert killed, "no worker process was found to kill"
+    marker = tmp_path / "killed"
+    # the last run of the list: by the time it starts, earlier runs are finished
+    monkeypatch.setattr(campaign, "execute", _dying_once(marker, SPECS[0][-1], SPECS[1][-1]))
+    parallel = run_library(*SPECS, duration=6.0, workers=2)
+    assert marker.exists(), "the worker that was to die never started its run"
+    assert int(marker.read_text()) != os.getpid()  # it died in a worker, not here
     assert not parallel.failures
     # the lost runs were run again, the finished ones kept
     assert 1 <= len(parallel.retried) < len(parallel.runs)
     assert all(run.attempts == 2 for run in parallel.retried)
+    assert (SPECS[0][-1], SPECS[1][-1]) in {(run.scenario, run.allocator)
+                                            for run in parallel.retried}
     # and every number is the serial one (a rerun reproduces the run exactly)
     assert _numbers(parallel) == _numbers(serial)
 
