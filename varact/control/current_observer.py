@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from varact._validation import as_finite_array, check_positive
 from varact.errors import ValidationError
 from varact.plant.current import CurrentField
+from varact.plant.derivative import PlanarDerivative
 from varact.plant.dynamics.base import Dynamics
 from varact.plant.dynamics.known_current import KnownCurrentModel
 from varact.plant.integrators import rk4_step_floats
@@ -45,24 +46,6 @@ Array = NDArray[np.float64]
 
 #: rotation by -90 deg in the body plane: nu_c_dot = r S nu_c for a constant inertial current
 _S = np.array([[0.0, 1.0], [-1.0, 0.0]])
-
-
-def _has_float_twins(dynamics: Dynamics) -> bool:
-    """Whether the classes defining the array biases also define their float twins.
-
-    A subclass overriding ``rigid_body_bias`` or ``fluid_bias`` alone is evaluated through the
-    array method it overrides (as the plant's derivative does).
-    """
-    for array_method, float_method in (("rigid_body_bias", "rigid_body_bias_terms"),
-                                       ("fluid_bias", "fluid_bias_terms")):
-        for cls in type(dynamics).__mro__:
-            if array_method in cls.__dict__:
-                if float_method not in cls.__dict__:
-                    return False
-                break
-        else:
-            return False
-    return True
 
 
 class CurrentEstimate(CurrentField):
@@ -159,6 +142,7 @@ class CurrentObserver:
         self.model = KnownCurrentModel(dynamics, self.current)
         self._M_inv = np.asarray(dynamics.M_inv, dtype=float)
         self._M_A = np.asarray(dynamics.added_mass_matrix, dtype=float)
+        self._derivative = PlanarDerivative.of_model(dynamics, self.current)
         return self.model
 
     # ------------------------------------------------------------------ state
@@ -196,66 +180,21 @@ class CurrentObserver:
     def predict(self, state: Array, tau: Array, h: float) -> Array:
         """The state after ``h`` [s] with ``tau`` held, in the estimated current (RK4).
 
-        The bias is :attr:`model`'s (``bias_in_current`` of the inner model with the body-frame
-        current of the estimate), evaluated inline without the input checks of ``bias``.
+        The plant's own derivative (:class:`~varact.plant.derivative.PlanarDerivative`) of
+        the inner model in the estimate (a steady uniform current), on floats where the
+        model has its float twins, so the prediction is the loop's integration step.
         """
-        inner = self.dynamics
-        vx, vy = self.current._velocity.tolist()
-        if _has_float_twins(inner):  # the same model on floats (the plant's rule)
-            return np.array(self._predict_floats(state.tolist(), tau.tolist(), h, vx, vy))
-        rigid, fluid = inner.rigid_body_bias, inner.fluid_bias
-        M_inv, M_A = self._M_inv, self._M_A
+        derivative = self._derivative
+        held = tuple(tau.tolist())
 
-        def f(x: Array) -> Array:
-            c, s = math.cos(x[2]), math.sin(x[2])
-            u_c, v_c = c * vx + s * vy, -s * vx + c * vy
-            nu = x[3:6]
-            r = x[5]
-            bias = (rigid(nu) + fluid(nu - np.array([u_c, v_c, 0.0]))
-                    - M_A @ np.array([r * v_c, -r * u_c, 0.0]))
-            nu_dot = M_inv @ (tau - bias)
-            return np.array([c * x[3] - s * x[4], s * x[3] + c * x[4], r,
-                             nu_dot[0], nu_dot[1], nu_dot[2]])
+        def f(t: float, x: tuple[float, ...]) -> tuple[float, ...]:
+            return derivative(t, x, held)
 
         step = h / self.substeps
-        x = state
-        for _ in range(self.substeps):
-            k1 = f(x)
-            k2 = f(x + 0.5 * step * k1)
-            k3 = f(x + 0.5 * step * k2)
-            k4 = f(x + step * k3)
-            x = x + (step / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        return x
-
-    def _predict_floats(self, state: list[float], tau: list[float], h: float, vx: float,
-                        vy: float) -> tuple[float, ...]:
-        """:meth:`predict` on six floats, with the model's float bias twins (RK4)."""
-        inner = self.dynamics
-        rigid, fluid = inner.rigid_body_bias_terms, inner.fluid_bias_terms
-        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = self._M_inv.tolist()
-        (m0, m1, _), (n0, n1, _), (k0, k1, _) = self._M_A.tolist()
-        tau_x, tau_y, tau_n = tau
-
-        def f(_: float, x: tuple[float, ...]) -> tuple[float, ...]:
-            c, s = math.cos(x[2]), math.sin(x[2])
-            u, v, r = x[3], x[4], x[5]
-            u_c, v_c = c * vx + s * vy, -s * vx + c * vy
-            w_u, w_v = r * v_c, -r * u_c  # nu_c_dot of a steady uniform current
-            p = rigid(u, v, r)
-            q = fluid(u - u_c, v - v_c, r)
-            e_u = tau_x - (p[0] + q[0] - (m0 * w_u + m1 * w_v))
-            e_v = tau_y - (p[1] + q[1] - (n0 * w_u + n1 * w_v))
-            e_r = tau_n - (p[2] + q[2] - (k0 * w_u + k1 * w_v))
-            return (c * u - s * v, s * u + c * v, r,
-                    a0 * e_u + a1 * e_v + a2 * e_r,
-                    b0 * e_u + b1 * e_v + b2 * e_r,
-                    c0 * e_u + c1 * e_v + c2 * e_r)
-
-        step = h / self.substeps
-        x = tuple(state)
+        x = tuple(state.tolist())
         for _ in range(self.substeps):
             x = rk4_step_floats(f, 0.0, x, step)
-        return x
+        return np.array(x)
 
     # ------------------------------------------------------------------ step
     def update(self, t: float, state: Array, previous_command: Array | None,

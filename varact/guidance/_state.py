@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from varact._validation import as_finite_array
+from varact.plant.dynamics.base import has_float_twin
 
 __all__ = ["unpack_state"]
 
@@ -26,13 +27,10 @@ def unpack_state(state: ArrayLike) -> tuple[float, float, float, float, float, f
 def has_bias_terms(dynamics: object) -> bool:
     """Whether ``dynamics`` has a float twin ``bias_terms(u, v, r)`` of its ``bias(state)``.
 
-    Only when the class that defines ``bias`` defines ``bias_terms`` too (a subclass that
-    overrides ``bias`` alone is called through ``bias``), as the plant's derivative does.
+    The plant's rule (:func:`varact.plant.dynamics.base.has_float_twin`): only when the class
+    that defines ``bias`` defines ``bias_terms`` too.
     """
-    for klass in type(dynamics).__mro__:
-        if "bias" in vars(klass):
-            return "bias_terms" in vars(klass)
-    return False
+    return has_float_twin(dynamics, "bias", "bias_terms")
 
 
 def bias_values(dynamics: object, twin: bool, values: tuple[float, ...] | list[float],

@@ -22,12 +22,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from varact.plant.current import ConstantCurrent, body_current
-from varact.plant.dynamics.base import Dynamics
+from varact.plant.dynamics.base import Dynamics, has_float_twin
 
 __all__ = ["PlanarDerivative"]
 
@@ -36,17 +37,6 @@ Floats = tuple[float, ...]
 
 def _rows(matrix: NDArray[np.float64]) -> tuple[tuple[float, ...], ...]:
     return tuple(tuple(float(value) for value in row) for row in np.asarray(matrix))
-
-
-def _defined_together(dynamics: Dynamics, array_method: str, float_method: str) -> bool:
-    """Whether the class that defines ``array_method`` also defines its float twin.
-
-    A subclass overriding ``bias`` but not ``bias_terms`` must not get its parent's floats.
-    """
-    for cls in type(dynamics).__mro__:
-        if array_method in cls.__dict__:
-            return float_method in cls.__dict__
-    return False
 
 
 def _uses_base(dynamics: Dynamics, name: str) -> bool:
@@ -65,21 +55,35 @@ class PlanarDerivative:
     """
 
     def __init__(self, vehicle) -> None:
-        dynamics = vehicle.dynamics
+        self._setup(vehicle.dynamics, vehicle.geometry, vehicle.current, vehicle.disturbance)
+
+    @classmethod
+    def of_model(cls, dynamics: Dynamics, current: Any = None) -> PlanarDerivative:
+        """The derivative of a dynamics model alone, in ``current`` (None: still water).
+
+        No thrusters and no disturbance: ``tau`` is handed to the call as it is (what a model
+        predicting the vehicle with a known command needs, e.g. the current observer).
+        :meth:`tau` is not available on it.
+        """
+        derivative = cls.__new__(cls)
+        derivative._setup(dynamics, None, current, None)
+        return derivative
+
+    def _setup(self, dynamics: Dynamics, geometry: Any, current: Any, disturbance: Any) -> None:
         self.dynamics = dynamics
-        self.geometry = vehicle.geometry
-        self.current = vehicle.current
-        self.disturbance = vehicle.disturbance
+        self.geometry = geometry
+        self.current = current
+        self.disturbance = disturbance
         self._m_inv = _rows(dynamics.M_inv)
         self._bias = None
-        if _defined_together(dynamics, "bias", "bias_terms") \
+        if has_float_twin(dynamics, "bias", "bias_terms") \
                 and _uses_base(dynamics, "accelerations"):
             self._bias = dynamics.bias_terms
         self._rigid = self._fluid = None
         self._added_mass = None
         if self.current is not None \
-                and _defined_together(dynamics, "rigid_body_bias", "rigid_body_bias_terms") \
-                and _defined_together(dynamics, "fluid_bias", "fluid_bias_terms") \
+                and has_float_twin(dynamics, "rigid_body_bias", "rigid_body_bias_terms") \
+                and has_float_twin(dynamics, "fluid_bias", "fluid_bias_terms") \
                 and _uses_base(dynamics, "bias_in_current") \
                 and _uses_base(dynamics, "accelerations_in_current"):
             self._rigid = dynamics.rigid_body_bias_terms

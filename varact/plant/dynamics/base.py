@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_array
 
-__all__ = ["Dynamics", "velocity_of"]
+__all__ = ["Dynamics", "has_float_twin", "velocity_of"]
 
 
 def velocity_of(state: ArrayLike) -> NDArray[np.float64]:
@@ -20,6 +20,19 @@ def velocity_of(state: ArrayLike) -> NDArray[np.float64]:
     if array.shape == (3,):
         return array
     return as_finite_array("state", state, (6,))[3:6]
+
+
+def has_float_twin(dynamics: object, array_method: str, float_method: str) -> bool:
+    """Whether the class that defines ``array_method`` also defines its float twin.
+
+    The float twins (``bias_terms(u, v, r)`` of ``bias(nu)``, ...) are the same arithmetic on
+    Python floats, for the per-step paths. A subclass that overrides ``bias`` but not
+    ``bias_terms`` must not get its parent's floats: it is called through ``bias``.
+    """
+    for cls in type(dynamics).__mro__:
+        if array_method in cls.__dict__:
+            return float_method in cls.__dict__
+    return False
 
 
 class Dynamics(ABC):
