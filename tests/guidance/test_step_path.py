@@ -260,3 +260,31 @@ def test_a_law_subclass_overriding_tasks_is_used_by_the_controller_step():
     b = slower.step(0.0, state).stack
     for task, other in zip(a, b, strict=True):
         assert np.array_equal(other.target, 0.5 * task.target)
+
+
+@pytest.mark.parametrize("law_name", ["LawCPrime", "LawVectoring"])
+def test_a_c_prime_or_vectoring_subclass_overriding_tasks_is_on_the_per_step_path(law_name):
+    """The per-step ``_tasks`` of a subclass that overrides ``tasks`` alone is that ``tasks``."""
+    import varact.guidance as guidance
+    from varact.guidance import VirtualTarget
+
+    base = getattr(guidance, law_name)
+
+    class Halved(base):
+        def tasks(self, t, state, s, A=None):
+            stack = super().tasks(t, state, s, A)
+            return type(stack)(tuple(type(task)(task.name, task.S, 0.5 * task.target,
+                                                task.priority, task.weight)
+                                     for task in stack), stack.law, stack.errors,
+                               stack.finished, stack.info)
+
+    vehicle = twin_propeller() if law_name == "LawCPrime" else vectored_rov()
+    A = vehicle.geometry * (np.ones(2) if law_name == "LawCPrime"
+                            else np.array([1.0, 0.0, 0.0, 1.0]))
+    target = VirtualTarget(Circle((0.0, 0.0), 20.0))
+    state = np.array([1.0, -19.0, 0.2, 1.0, 0.1, 0.05])
+    plain = base(target, vehicle.dynamics)._tasks(0.0, state.tolist(), 0.5, A)
+    halved = Halved(target, vehicle.dynamics)._tasks(0.0, state.tolist(), 0.5, A)
+    assert len(plain) == len(halved) > 0
+    for task, other in zip(plain, halved, strict=True):
+        assert np.array_equal(other.target, 0.5 * task.target)

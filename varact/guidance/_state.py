@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -10,7 +11,7 @@ from numpy.typing import ArrayLike
 from varact._validation import as_finite_array
 from varact.plant.dynamics.base import has_float_twin
 
-__all__ = ["unpack_state"]
+__all__ = ["PerStepLaw", "unpack_state"]
 
 _FLOAT = np.dtype(np.float64)
 
@@ -43,3 +44,23 @@ def bias_values(dynamics: object, twin: bool, values: tuple[float, ...] | list[f
     if twin:
         return dynamics.bias_terms(values[3], values[4], values[5])  # type: ignore[attr-defined]
     return np.asarray(dynamics.bias(state), dtype=float).tolist()  # type: ignore[attr-defined]
+
+
+class PerStepLaw:
+    """Base of the laws with a per-step path ``_tasks`` beside their validating ``tasks``.
+
+    The controller calls ``_tasks`` (checked floats). A subclass that overrides ``tasks``
+    alone keeps it on that path too: its ``_tasks`` becomes :meth:`_tasks_through_tasks`,
+    which calls ``tasks``. A law whose ``_tasks`` has another signature overrides
+    :meth:`_tasks_through_tasks` to match.
+    """
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "tasks" in vars(cls) and "_tasks" not in vars(cls):
+            cls._tasks = cls._tasks_through_tasks  # type: ignore[attr-defined]
+
+    def _tasks_through_tasks(self, t: float, values: tuple[float, ...] | list[float], s: float,
+                             A: ArrayLike | None) -> Any:
+        """``_tasks`` of a subclass that overrides ``tasks``: its own ``tasks``."""
+        return self.tasks(t, np.array(values, dtype=float), s, A)  # type: ignore[attr-defined]

@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_nonnegative, check_positive
 from varact.errors import GuidanceError, ValidationError
-from varact.guidance._state import unpack_state
+from varact.guidance._state import PerStepLaw, unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import target_acceleration
 from varact.guidance.orientation import (
@@ -61,14 +61,7 @@ def _check_finite(name: str, value: float) -> None:
         raise GuidanceError(f"task {name!r}: non-finite target {np.array([value])}")
 
 
-def _through_tasks(law: LawC, t: float, x: float, y: float, theta_m: float, u: float,
-                   v: float, r: float, s: float, orientation: bool = True,
-                   reuse: bool = False) -> TaskStack:
-    """``_tasks`` of a subclass that overrides ``tasks``: its own ``tasks``."""
-    return law.tasks(t, np.array([x, y, theta_m, u, v, r]), s, orientation)
-
-
-class LawC:
+class LawC(PerStepLaw):
     """Law C of the source report (eq. 15) as a task stack.
 
     Parameters
@@ -155,11 +148,11 @@ class LawC:
         x, y, theta_m, u, v, r = unpack_state(state)
         return LawC._tasks(self, t, x, y, theta_m, u, v, r, s, orientation)
 
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        """A subclass that overrides :meth:`tasks` alone keeps it on the per-step path too."""
-        super().__init_subclass__(**kwargs)
-        if "tasks" in vars(cls) and "_tasks" not in vars(cls):
-            cls._tasks = _through_tasks  # type: ignore[method-assign]
+    def _tasks_through_tasks(self, t: float, x: float, y: float, theta_m: float, u: float,
+                             v: float, r: float, s: float, orientation: bool = True,
+                             reuse: bool = False) -> TaskStack:
+        """``_tasks`` of a subclass that overrides ``tasks``: its own ``tasks``."""
+        return self.tasks(t, np.array([x, y, theta_m, u, v, r]), s, orientation)
 
     def _tasks(self, t: float, x: float, y: float, theta_m: float, u: float, v: float,
                r: float, s: float, orientation: bool = True, reuse: bool = False) -> TaskStack:

@@ -57,7 +57,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_positive
 from varact.errors import GuidanceError, LawUnavailableError, ValidationError
-from varact.guidance._state import bias_values, has_bias_terms, unpack_state
+from varact.guidance._state import PerStepLaw, bias_values, has_bias_terms, unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
 from varact.guidance.law_c import _check_finite
@@ -187,13 +187,7 @@ def preferential_direction_factor(dynamics: object, forward_axis: float,
     return ForwardTurnModel(dynamics, forward_axis).factor(np.asarray(state, dtype=float))
 
 
-def _through_tasks(law: LawCPrime, t: float, values: tuple[float, ...] | list[float], s: float,
-                   A: ArrayLike | None) -> TaskStack:
-    """``_tasks`` of a subclass that overrides ``tasks``: its own ``tasks``."""
-    return law.tasks(t, np.array(values, dtype=float), s, A)
-
-
-class LawCPrime:
+class LawCPrime(PerStepLaw):
     """Law C' (eq. 29) as a task stack, for colinear thrusters along ``forward_axis``.
 
     Parameters
@@ -360,12 +354,6 @@ class LawCPrime:
         """
         t = as_finite_float("t", t)
         return LawCPrime._tasks(self, t, unpack_state(state), s, A)
-
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        """A subclass that overrides :meth:`tasks` alone keeps it on the per-step path too."""
-        super().__init_subclass__(**kwargs)
-        if "tasks" in vars(cls) and "_tasks" not in vars(cls):
-            cls._tasks = _through_tasks  # type: ignore[method-assign]
 
     def _tasks(self, t: float, values: tuple[float, ...] | list[float], s: float,
                A: ArrayLike | None) -> TaskStack:

@@ -51,7 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_nonnegative, check_positive
 from varact.errors import ValidationError
-from varact.guidance._state import bias_values, has_bias_terms, unpack_state
+from varact.guidance._state import PerStepLaw, bias_values, has_bias_terms, unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
 from varact.guidance.law_c import _check_finite
@@ -65,13 +65,7 @@ _YAW_ROW = np.array([[0.0, 0.0, 1.0]])
 _YAW_ROW.setflags(write=False)
 
 
-def _through_tasks(law: LawVectoring, t: float, values: tuple[float, ...] | list[float], s: float,
-                   A: ArrayLike | None) -> TaskStack:
-    """``_tasks`` of a subclass that overrides ``tasks``: its own ``tasks``."""
-    return law.tasks(t, np.array(values, dtype=float), s, A)
-
-
-class LawVectoring:
+class LawVectoring(PerStepLaw):
     """Thrust vectoring by yaw for rank-2 actuation with one force axis (module docstring).
 
     Parameters
@@ -274,12 +268,6 @@ class LawVectoring:
         """
         t = as_finite_float("t", t)
         return LawVectoring._tasks(self, t, unpack_state(state), s, A)
-
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        """A subclass that overrides :meth:`tasks` alone keeps it on the per-step path too."""
-        super().__init_subclass__(**kwargs)
-        if "tasks" in vars(cls) and "_tasks" not in vars(cls):
-            cls._tasks = _through_tasks  # type: ignore[method-assign]
 
     def _tasks(self, t: float, values: tuple[float, ...] | list[float], s: float,
                A: ArrayLike | None) -> TaskStack:
