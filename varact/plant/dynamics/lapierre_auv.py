@@ -103,16 +103,10 @@ class LapierreAUV(Dynamics):
     def bias(self, state: ArrayLike) -> NDArray[np.float64]:
         """Return ``n = (d_u, d_v + m_ur u r, d_r)`` (plus the cross terms when enabled)."""
         u, v, r = velocity_of(state)
-        n_u = -self.X_uu * u * abs(u) - self.X_vv * v * v
-        n_v = -self.Y_v * u * v - self.Y_vv * v * abs(v) + self.m_ur * u * r
-        n_r = -self.N_v * u * v - self.N_vv * v * abs(v) - self.N_r * u * r
-        if self.cross_terms:
-            n_u -= self.m_v * v * r
-            n_r += (self.m_v - self.m_u) * u * v
-        return np.array([n_u, n_v, n_r])
+        return np.array(self.bias_terms(u, v, r))
 
     def bias_terms(self, u: float, v: float, r: float) -> tuple[float, float, float]:
-        """:meth:`bias` at ``nu = (u, v, r)`` on floats (the same arithmetic)."""
+        """``n`` at ``nu = (u, v, r)`` on floats (:meth:`bias` is this, as an array)."""
         n_u = -self.X_uu * u * abs(u) - self.X_vv * v * v
         n_v = -self.Y_v * u * v - self.Y_vv * v * abs(v) + self.m_ur * u * r
         n_r = -self.N_v * u * v - self.N_vv * v * abs(v) - self.N_r * u * r
@@ -143,8 +137,7 @@ class LapierreAUV(Dynamics):
         ``-m v r`` only with ``cross_terms`` (the paper leaves it out).
         """
         u, v, r = nu
-        n_u = -self.mass * v * r if self.cross_terms else 0.0
-        return np.array([n_u, self.mass * u * r, 0.0])
+        return np.array(self.rigid_body_bias_terms(u, v, r))
 
     def rigid_body_bias_jacobian(self, nu: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return ``d rigid_body_bias / d nu``."""
@@ -161,13 +154,7 @@ class LapierreAUV(Dynamics):
         With ``nu_r = nu``, ``rigid_body_bias + fluid_bias`` is :meth:`bias`.
         """
         u, v, r = nu_r
-        n_u = -self.X_uu * u * abs(u) - self.X_vv * v * v
-        n_v = -self.Y_v * u * v - self.Y_vv * v * abs(v) - self.Y_r * u * r
-        n_r = -self.N_v * u * v - self.N_vv * v * abs(v) - self.N_r * u * r
-        if self.cross_terms:
-            n_u += self.Y_vdot * v * r
-            n_r += (self.m_v - self.m_u) * u * v
-        return np.array([n_u, n_v, n_r])
+        return np.array(self.fluid_bias_terms(u, v, r))
 
     def bias_jacobian(self, state: ArrayLike) -> NDArray[np.float64]:
         """Return ``d n / d(u, v, r)``."""
