@@ -161,7 +161,8 @@ def _rows(table: Table, key: str, width: int, default: Any = None) -> np.ndarray
 class ExpressionVelocity:
     """``(t, x, y) -> (V_x, V_y)`` [m/s] from two safe numpy expressions of ``t, x, y``.
 
-    Picklable (it is rebuilt from its texts), so a run's vehicle can travel between processes.
+    Picklable (its compiled expressions pickle as their texts), so a run's vehicle can travel
+    between processes.
 
     Parameters
     ----------
@@ -181,12 +182,6 @@ class ExpressionVelocity:
         values = np.float64(t), np.float64(x), np.float64(y)
         with np.errstate(all="ignore"):  # a non-finite value is refused by CallableCurrent
             return float(fx(*values)), float(fy(*values))
-
-    def __getstate__(self) -> dict[str, Any]:
-        return {"texts": self.texts}
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(*state["texts"])  # type: ignore[misc]
 
 
 def _expression_current(table: Table) -> CallableCurrent:
