@@ -50,19 +50,18 @@ multiply these.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_positive
-from varact.errors import GuidanceError, LawUnavailableError, ValidationError
+from varact.errors import LawUnavailableError, ValidationError
 from varact.guidance._state import PerStepLaw, bias_values, has_bias_terms, unpack_state
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
 from varact.guidance.law_c import _check_finite
 from varact.guidance.speed import SpeedReference, as_speed_reference
-from varact.guidance.tasks import Task, TaskStack, no_lateral_force_task
+from varact.guidance.tasks import LateralRow, Task, TaskStack, no_lateral_force_task
 from varact.guidance.virtual_target import VirtualTarget
 
 __all__ = ["ForwardTurnModel", "LawCPrime", "preferential_direction_factor"]
@@ -277,10 +276,8 @@ class LawCPrime(PerStepLaw):
         self._ca, self._sa = math.cos(alpha), math.sin(alpha)
         self._speed_row = np.array([[self._ca, self._sa, 0.0]])
         self._speed_row.setflags(write=False)
-        self._lateral_size = float(np.linalg.norm(self.model.lateral_inertia))
+        self._lateral = LateralRow(self.model.w, self.model.lateral_inertia)
         self._bias_terms = has_bias_terms(dynamics)
-        self._lateral_key: tuple[Any, bytes] | None = None
-        self._lateral_S: NDArray[np.float64] | None = None
 
     @property
     def forward_axis(self) -> float:
@@ -372,9 +369,10 @@ class LawCPrime(PerStepLaw):
         state_array = np.array(values, dtype=float)
         bias = None
         head: tuple[Task, ...] = ()
-        if A is not None and self._lateral_row(A) is not None:
+        lateral = None if A is None else self._lateral.row(A)
+        if lateral is not None:
             bias = bias_values(self.dynamics, self._bias_terms, values, state_array)
-            head = (self._lateral_from_bias(bias),)
+            head = (self._lateral.task(lateral, bias, w_speed),)
         _check_finite("speed", forward)
         speed_task = Task._unchecked("speed", self._speed_row, np.array([forward]), 1, w_speed)
         finished = errors.at_end and self.target.end == "stop"
@@ -431,26 +429,6 @@ class LawCPrime(PerStepLaw):
         }
         return TaskStack._unchecked((*head, speed_task, course), self.name, errors, finished,
                                     info)
-
-    def _lateral_row(self, A: ArrayLike) -> NDArray[np.float64] | None:
-        """The ``lateral`` row for ``A`` (None when moot), cached on the entries of ``A``."""
-        matrix = np.asarray(A, dtype=float)
-        key = (matrix.shape, matrix.tobytes())
-        if key != self._lateral_key:
-            probe = no_lateral_force_task(self.model.w, self.model.lateral_inertia,
-                                          np.zeros(3), matrix, 1.0)
-            self._lateral_S = None if probe is None else probe.S
-            self._lateral_key = key
-        return self._lateral_S
-
-    def _lateral_from_bias(self, bias: list[float]) -> Task:
-        """The ``lateral`` task (:func:`no_lateral_force_task`) for the bias ``n(state)``."""
-        w = self.model.w
-        target = -float(w[0] * bias[0] + w[1] * bias[1] + w[2] * bias[2]) / self._lateral_size
-        if not math.isfinite(target):
-            raise GuidanceError(f"task 'lateral': non-finite target {np.array([target])}")
-        return Task._unchecked("lateral", self._lateral_S, np.array([target]), 0,
-                               self._row_weights[0])
 
     def __repr__(self) -> str:
         return (f"LawCPrime({self.target!r}, forward_axis={self.forward_axis:g}, "

@@ -44,7 +44,6 @@ and still thrusts along the axis.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -56,7 +55,7 @@ from varact.guidance.approach import ApproachAngle
 from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
 from varact.guidance.law_c import _check_finite
 from varact.guidance.speed import SpeedReference, as_speed_reference
-from varact.guidance.tasks import Task, TaskStack, no_lateral_force_task
+from varact.guidance.tasks import LateralRow, Task, TaskStack
 from varact.guidance.virtual_target import PathErrors, VirtualTarget
 
 __all__ = ["LawVectoring"]
@@ -137,13 +136,10 @@ class LawVectoring(PerStepLaw):
         c, s = math.cos(self.alpha), math.sin(self.alpha)
         self._axis_row = np.array([[c, s, 0.0]])
         self.w = np.array([-s, c, 0.0])
-        self._lateral = self.w @ self.M
+        self._lateral = LateralRow(self.w, self.w @ self.M)
         self._ca, self._sa = c, s
         self._M_rows = self.M.tolist()
-        self._lateral_size = float(np.linalg.norm(self._lateral))
         self._bias_terms = has_bias_terms(dynamics)
-        self._lateral_key: tuple[Any, bytes] | None = None
-        self._lateral_S: NDArray[np.float64] | None = None
 
     @property
     def forward_axis(self) -> float:
@@ -298,12 +294,9 @@ class LawVectoring(PerStepLaw):
         w_thrust, w_heading = self._row_weights
         tasks: list[Task] = []
         if A is not None:
-            row = self._lateral_row(A)
+            row = self._lateral.row(A)
             if row is not None:
-                target = -float(self.w[0] * bias[0] + self.w[1] * bias[1]
-                                + self.w[2] * bias[2]) / self._lateral_size
-                _check_finite("lateral", target)
-                tasks.append(Task._unchecked("lateral", row, np.array([target]), 0, w_thrust))
+                tasks.append(self._lateral.task(row, bias, w_thrust))
         _check_finite("thrust", axial)
         _check_finite("heading", r_dot)
         tasks.append(Task._unchecked("thrust", self._axis_row, np.array([axial]), 1, w_thrust))
@@ -315,20 +308,6 @@ class LawVectoring(PerStepLaw):
                 "e_v": wanted["e_v"], "aligned": aligned, "r_dot_d": r_dot,
                 "axial_d": axial}
         return TaskStack._unchecked(tuple(tasks), self.name, errors, finished, info)
-
-    def _lateral_row(self, A: ArrayLike) -> NDArray[np.float64] | None:
-        """The ``lateral`` row for ``A`` (None when moot), cached on the entries of ``A``."""
-        matrix = np.asarray(A, dtype=float)
-        key = (matrix.shape, matrix.tobytes())
-        if key != self._lateral_key:
-            probe = no_lateral_force_task(self.w, self._lateral, np.zeros(3), matrix, 1.0)
-            self._lateral_S = None if probe is None else probe.S
-            self._lateral_key = key
-        return self._lateral_S
-
-    def _lateral_task(self, state: tuple[float, ...], A: ArrayLike) -> Task | None:
-        bias = np.asarray(self.dynamics.bias(np.asarray(state, dtype=float)), dtype=float)
-        return no_lateral_force_task(self.w, self._lateral, bias, A, self._row_weights[0])
 
     def __repr__(self) -> str:
         return (f"LawVectoring({self.target!r}, forward_axis={self.alpha:g}, "

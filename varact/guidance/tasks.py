@@ -206,3 +206,45 @@ def no_lateral_force_task(w: NDArray[np.float64], lateral_inertia: NDArray[np.fl
     size = float(np.linalg.norm(lateral_inertia))
     return Task._trusted("lateral", (lateral_inertia / size).reshape(1, 3),
                          np.array([-float(w @ bias) / size]), 0, weight)
+
+
+class LateralRow:
+    """The hard ``lateral`` row of a one-axis law, split for the per-step path.
+
+    :func:`no_lateral_force_task` in two parts: :meth:`row`, the selection
+    ``w^T M / |w^T M|`` for an actuation ``A`` (None when no thruster pushes across the
+    axis), computed again only when the entries of ``A`` change; and :meth:`task`, the task
+    with its target ``-w^T n / |w^T M|`` for the bias ``n``.
+
+    Parameters
+    ----------
+    w
+        The unit body direction across the axis (3,).
+    lateral_inertia
+        ``w^T M`` (3,).
+    """
+
+    def __init__(self, w: NDArray[np.float64], lateral_inertia: NDArray[np.float64]) -> None:
+        self.w = w
+        self.lateral_inertia = lateral_inertia
+        self.size = float(np.linalg.norm(lateral_inertia))
+        self._key: tuple[Any, bytes] | None = None
+        self._S: NDArray[np.float64] | None = None
+
+    def row(self, A: ArrayLike) -> NDArray[np.float64] | None:
+        """The selection for ``A`` (3 x n), or None when the row is moot."""
+        matrix = np.asarray(A, dtype=float)
+        key = (matrix.shape, matrix.tobytes())
+        if key != self._key:
+            probe = no_lateral_force_task(self.w, self.lateral_inertia, np.zeros(3), matrix, 1.0)
+            self._S = None if probe is None else probe.S
+            self._key = key
+        return self._S
+
+    def task(self, S: NDArray[np.float64], bias: Any, weight: float) -> Task:
+        """The ``lateral`` task on the selection ``S`` (from :meth:`row`) for the bias ``n``."""
+        w = self.w
+        target = -float(w[0] * bias[0] + w[1] * bias[1] + w[2] * bias[2]) / self.size
+        if not math.isfinite(target):
+            raise GuidanceError(f"task 'lateral': non-finite target {np.array([target])}")
+        return Task._unchecked("lateral", S, np.array([target]), 0, weight)
