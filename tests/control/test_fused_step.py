@@ -39,9 +39,11 @@ def _close(a, b):
 
 
 @pytest.mark.parametrize("rates", [True, False])
-@pytest.mark.parametrize("d", [[1.0, 1.0, 1.0], [0.4, 0.7, 1.0]])
+@pytest.mark.parametrize("d", [[1.0, 1.0, 1.0], [0.4, 0.7, 1.0], [0.0, 1.0, 1.0],
+                               [0.6, 0.0, 1.0]])
 @pytest.mark.parametrize("scale", [1.0, 1e-3, 1e3])
 def test_the_fused_step_gives_the_general_forces_and_residuals(rates, d, scale):
+    """Also with a lost thruster (d_i = 0: its force fixed at the admissible value nearest 0)."""
     rng = np.random.default_rng(11)
     d = np.array(d)
     A = GEOMETRY * d
@@ -68,11 +70,10 @@ def test_the_fused_step_gives_the_general_forces_and_residuals(rates, d, scale):
     assert taken == 40 and fused_qp.stats["calls"] == 40
 
 
-@pytest.mark.parametrize("case", ["lost", "linear", "hard", "hqp", "subclass"])
+@pytest.mark.parametrize("case", ["linear", "hard", "hqp", "subclass"])
 def test_the_fused_step_stays_off_where_it_does_not_stand_for_the_general_path(case):
     rng = np.random.default_rng(2)
-    d = {"lost": np.array([0.0, 1.0, 1.0]), "linear": np.array([0.5, 0.8, 1.0])}.get(
-        case, np.ones(3))
+    d = np.array([0.5, 0.8, 1.0]) if case == "linear" else np.ones(3)
     # with effort="efficiency" the L1 weight grows as d falls (0 at d = 1)
     builder = _builder(True, effort_linear=0.1 if case == "linear" else 0.0)
 

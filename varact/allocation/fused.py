@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from varact.allocation.formulation import EFFORT_FLOOR
 from varact.allocation.hot_path import WeightedPlan
-from varact.allocation.problem import AllocationProblem
+from varact.allocation.problem import AllocationProblem, _nearest_to_zero
 from varact.allocation.solution_check import FEASIBILITY_TOL
 
 __all__ = ["FusedWeighted"]
@@ -50,7 +50,7 @@ _SCALE_RANGE = (1e-200, 1e200)
 #: above 1e100 times ``max |Gs|``)
 _TARGET_RANGE = 1e50
 
-_add, _dot, _multiply, _subtract = np.add, np.dot, np.multiply, np.subtract
+_add, _dot, _multiply, _subtract, _take = np.add, np.dot, np.multiply, np.subtract, np.take
 
 
 class FusedWeighted:
@@ -69,17 +69,25 @@ class FusedWeighted:
         ``M^-1`` (r x r) and ``M^-1 A`` (r x n), fixed for the object's life.
     """
 
-    __slots__ = ("G", "Gs", "GsT", "H", "K", "MinvA", "allocator", "diag", "e_mu", "g", "hi",
-                 "hi_bound", "hi_x", "lo", "lo_bound", "lo_x", "n", "norms", "plan", "row_weights",
-                 "neg_Minv", "s", "s_list", "squares", "squares_top", "steps", "target", "term",
-                 "uniform")
+    __slots__ = ("G", "Gs", "GsT", "H", "K", "MinvA", "all_free", "allocator", "diag", "e_mu",
+                 "fixed", "free", "free_list", "g", "hi", "hi_bound", "hi_x", "lo", "lo_bound",
+                 "lo_x", "lost", "n", "norms", "nx", "plan", "row_weights", "neg_Minv", "s",
+                 "s_list", "squares", "squares_top", "steps", "target", "term", "uniform")
 
     def __init__(self, allocator: Any, problem: AllocationProblem, M_inv: Array,
                  M_inv_A: Array) -> None:
         n = problem.n
         m = problem.G.shape[0]
+        free = problem.free
+        nx = free.size
         self.allocator = allocator
-        self.n = n
+        self.n, self.nx = n, nx
+        #: the free forces (the others are lost: fixed at their admissible value nearest 0)
+        self.free = free
+        self.all_free = nx == n
+        self.free_list = free.tolist()
+        self.lost = np.flatnonzero(problem.lost).tolist() if not self.all_free else []
+        self.fixed = problem.fixed_forces.tolist()  # without a rate limit they stay put
         self.neg_Minv, self.MinvA = -M_inv, M_inv_A
         s = problem.scale_x
         self.s = s
@@ -88,16 +96,16 @@ class FusedWeighted:
         self.G = np.empty((m, n))
         self.term = np.empty(m)
         self.target = np.empty(m)
-        self.Gs = np.empty((m, n))
-        self.squares = np.empty((m, n))
+        self.Gs = np.empty((m, nx))
+        self.squares = np.empty((m, nx))
         self.norms = np.empty(m)
         self.row_weights = problem.row_weights
         #: the hot path's plan of this structure (the same buffers and constants)
         self.plan = plan = WeightedPlan(problem, allocator.gamma, allocator.effort)
         #: H (first rows) and h (last row) in one buffer, scaled by one product
-        self.K = np.empty((n + 1, n))
-        self.H, self.g = self.K[:n], self.K[n]
-        self.diag = self.H.reshape(-1)[:: n + 1]
+        self.K = np.empty((nx + 1, nx))
+        self.H, self.g = self.K[:nx], self.K[nx]
+        self.diag = self.H.reshape(-1)[:: nx + 1]
         self.GsT = self.Gs.T
         self.squares_top = self.squares if plan.whole_top else self.squares[plan.top]
         e_x = problem.e_x.copy()
@@ -106,8 +114,8 @@ class FusedWeighted:
         limits = problem._limits
         #: per force: rate-limit step (N), lower and upper bound (N), force scale (N)
         self.steps = None if limits.step is None else tuple(zip(
-            limits.step.tolist(), limits.lower.tolist(), limits.upper.tolist(), self.s_list,
-            strict=True))
+            limits.step.tolist(), limits.lower.tolist(), limits.upper.tolist(),
+            problem.dead_zones.tolist(), strict=True))
         self.lo, self.hi = problem.lo.tolist(), problem.hi.tolist()
         self.lo_x, self.hi_x = problem.lo_x.tolist(), problem.hi_x.tolist()
         self.lo_bound, self.hi_bound = problem.lo_x.copy(), problem.hi_x.copy()
@@ -118,8 +126,9 @@ class FusedWeighted:
         """The fused step for ``problem``'s structure, or None when it does not apply.
 
         It applies to ``qp`` weighted on its hot path (its own class, an exact backend with
-        DAQP's stacked call) and a problem with efficiencies and no lost force, dead zone,
-        L1 effort or preferred force.
+        DAQP's stacked call) and a problem with efficiencies, some free force and no dead zone,
+        L1 effort or preferred force. Lost forces (``d_i = 0``) are fixed at their admissible
+        value nearest to 0, as the problem fixes them.
         """
         from varact.allocation.qp import PrioritisedQP
 
@@ -127,8 +136,7 @@ class FusedWeighted:
             return None
         if not allocator._hot_path_applies(problem):
             return None
-        if problem.efficiency is None or problem.free.size != problem.n \
-                or problem.has_preferred or problem.G.shape[0] == 0:
+        if problem.efficiency is None or problem.has_preferred or problem.G.shape[0] == 0:
             return None
         if getattr(allocator.backend, "solve_stacked", None) is None:
             return None
@@ -163,10 +171,14 @@ class FusedWeighted:
         if not math.isfinite(sum(targets)):
             return None  # the refill refuses it (GuidanceError)
         # the problem's scaled rows, without the power of two (it cancels exactly)
-        _multiply(G, self.s, out=Gs)
+        if self.all_free:
+            _multiply(G, self.s, out=Gs)
+        else:  # the free columns (AllocationProblem._refresh)
+            _take(G, self.free, 1, Gs)
+            _multiply(Gs, self.s, out=Gs)
         _multiply(Gs, Gs, out=squares)
         norms = _add.reduce(squares, 1, None, self.norms)
-        h_ref = float(self.row_weights @ norms) / self.n
+        h_ref = float(self.row_weights @ norms) / self.nx
         if not _SCALE_RANGE[0] < h_ref < _SCALE_RANGE[1]:
             return None
         limit = _TARGET_RANGE * math.sqrt(h_ref)
@@ -191,10 +203,10 @@ class FusedWeighted:
         top = h_ref * plan.scale
         inv = 1.0 / top if top > 0 else 1.0
         _multiply(self.K, inv, self.K)  # H * inv and (Gw^T t) * -inv in one product
+        fixed = self.fixed
         if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
-            lo, hi, lo_x, hi_x = [], [], [], []
-            for p, (step, low, high, s) in zip(previous.tolist(), self.steps,
-                                              strict=True):
+            lo, hi = [], []
+            for p, (step, low, high, zone) in zip(previous.tolist(), self.steps, strict=True):
                 a = p - step  # lower <= upper: clip(a, lower, upper) written out
                 if a < low:
                     a = low
@@ -209,8 +221,15 @@ class FusedWeighted:
                     return None
                 lo.append(a)
                 hi.append(b)
-                lo_x.append(a / s)
-                hi_x.append(b / s)
+            if self.all_free:
+                lo_x = [a / s for a, s in zip(lo, self.s_list, strict=True)]
+                hi_x = [b / s for b, s in zip(hi, self.s_list, strict=True)]
+            else:
+                lo_x = [lo[i] / s for i, s in zip(self.free_list, self.s_list, strict=True)]
+                hi_x = [hi[i] / s for i, s in zip(self.free_list, self.s_list, strict=True)]
+                fixed = fixed.copy()
+                for i in self.lost:
+                    fixed[i] = _nearest_to_zero(lo[i], hi[i], self.steps[i][3])
             lo_bound, hi_bound = np.array(lo_x), np.array(hi_x)  # DAQP keeps them until the
         else:  # next call: new arrays
             lo, hi, lo_x, hi_x = self.lo, self.hi, self.lo_x, self.hi_x
@@ -221,21 +240,25 @@ class FusedWeighted:
         if x is None or status != "optimal":
             return backend, x, status, iterations
         tol = FEASIBILITY_TOL
-        forces = []
-        for value, low_x, high_x, low, high, s in zip(x.tolist(), lo_x, hi_x, lo, hi,
-                                                      self.s_list, strict=True):
+        values = x.tolist()
+        for value, low_x, high_x in zip(values, lo_x, hi_x, strict=True):
             # NaN fails the test; the general (relative) check and the general path judge
             # whatever fails it
             if not low_x - tol <= value <= high_x + tol:
                 return backend, x, status, iterations
-            force = value * s
-            if force < low:  # the guard of Allocator.allocate: round-off only
-                force = low
-            elif force > high:
-                force = high
-            forces.append(force)
+        if self.all_free:
+            forces = [value * s for value, s in zip(values, self.s_list, strict=True)]
+        else:  # the lost forces at their fixed values, the free ones from x
+            forces = fixed.copy()
+            for i, value, s in zip(self.free_list, values, self.s_list, strict=True):
+                forces[i] = value * s
         if not math.isfinite(sum(forces)):  # an infinite bound let an infinite value pass
             return backend, x, status, iterations
+        for i, (force, low, high) in enumerate(zip(forces, lo, hi, strict=True)):
+            if force < low:  # the guard of Allocator.allocate: round-off only
+                forces[i] = low
+            elif force > high:
+                forces[i] = high
         command = np.array(forces)
         residual = G @ command  # as the controller computes it from a refilled problem
         residual += target  # G f - t
