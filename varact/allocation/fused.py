@@ -206,7 +206,7 @@ class FusedWeighted:
         fixed = self.fixed
         if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
             lo, hi = [], []
-            for p, (step, low, high, zone) in zip(previous.tolist(), self.steps, strict=True):
+            for p, (step, low, high, _zone) in zip(previous.tolist(), self.steps, strict=True):
                 a = p - step  # lower <= upper: clip(a, lower, upper) written out
                 if a < low:
                     a = low

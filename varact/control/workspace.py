@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from varact.allocation import AllocationProblem, ProblemBuilder
 from varact.allocation.fused import FusedWeighted
+from varact.allocation.fused_pinv import FusedPinvZeta
 from varact.errors import GuidanceError
 
 __all__ = ["ProblemWorkspace", "structure_of"]
@@ -93,12 +94,14 @@ class ProblemWorkspace:
         self._S = np.empty((row, builder.r))
         self._targets = np.empty(row)
         self._term = np.empty(row)
-        #: ``allocator``'s fused step for this structure (:mod:`varact.allocation.fused`), or None
+        #: ``allocator``'s fused step for this structure (:mod:`varact.allocation.fused` for
+        #: ``qp``, :mod:`varact.allocation.fused_pinv` for ``pinv-zeta``), or None
         self.fused = None
         self._law_tasks = self._law_S = None
         if allocator is not None and self._sorted:
             self.fused = FusedWeighted.for_problem(allocator, self.problem, self._Minv,
-                                                   self._MinvA)
+                                                   self._MinvA) \
+                or FusedPinvZeta.for_problem(allocator, self.problem, self._Minv, self._MinvA)
             if self.fused is not None:
                 self._law_S = _stacked_base(tasks, "S", self._S.shape)
                 if self._law_S is not None and _stacked_base(tasks, "target", (row,)) is not None:
@@ -106,9 +109,10 @@ class ProblemWorkspace:
 
     def allocate(self, tasks: tuple[Any, ...], bias: Array, previous: Array | None
                  ) -> tuple[Any, ...] | None:
-        """The fused step (:meth:`FusedWeighted.allocate`) on this step's tasks, or None.
+        """The fused step (``qp``'s or ``pinv-zeta``'s) on this step's tasks, or None.
 
-        None when the workspace has no fused step (the caller refills and allocates).
+        See :meth:`FusedWeighted.allocate` and :meth:`FusedPinvZeta.allocate`. None when the
+        workspace has no fused step (the caller refills and allocates).
         """
         fused = self.fused
         if fused is None:
