@@ -152,3 +152,46 @@ def test_structures_with_per_row_weights_compare():
     assert structure_of(first) == structure_of(same)
     assert structure_of(first) != structure_of(other)
     assert structure_of(first) != structure_of((Task("course", S, np.zeros(2), priority=1),))
+
+
+def test_a_law_weight_changed_between_steps_gives_a_new_problem_structure():
+    """The law's reused task objects: a changed weight is a new structure (a new problem)."""
+    from varact.control import Controller
+    from varact.guidance import Circle, FixedHeading, PathFollower
+    from varact.plant import crab3
+
+    def run(change_at):
+        vehicle = crab3()
+        follower = PathFollower(Circle((0.0, 0.0), 10.0), vehicle.dynamics,
+                                orientation=FixedHeading(0.3))
+        controller = Controller(vehicle, follower, "qp")
+        state = np.array([-4.0, -12.0, 0.0, 0.5, 0.0, 0.0])
+        forces = []
+        for k in range(20):
+            if k == change_at:
+                follower.law_c.weights = (1.0, 1.0, 50.0)
+            state = state + np.array([0.03, 0.02, 0.004, 0.001, 0.002, 0.001])
+            forces.append(controller.step(0.01 * k, state).forces)
+            if k == 5:
+                first = controller._workspace
+        return np.array(forces), first, controller._workspace
+
+    plain, kept, same = run(None)
+    changed, before, after = run(10)
+    assert same is kept and after is not before  # a new workspace for the new weights
+    assert after.structure != before.structure
+    # the new weights shift the balance against the small effort term: the forces move (by
+    # far more than round-off; every row is attainable here, so not by much)
+    np.testing.assert_array_equal(changed[:10], plain[:10])
+    assert np.abs(changed[10:] - plain[10:]).max() > 1e-8
+    # and they are what a fresh problem of those weights gives (the records path)
+    vehicle = crab3()
+    follower = PathFollower(Circle((0.0, 0.0), 10.0), vehicle.dynamics,
+                            orientation=FixedHeading(0.3))
+    full = Controller(vehicle, follower, "qp", records=True)
+    state = np.array([-4.0, -12.0, 0.0, 0.5, 0.0, 0.0])
+    for k in range(20):
+        if k == 10:
+            follower.law_c.weights = (1.0, 1.0, 50.0)
+        state = state + np.array([0.03, 0.02, 0.004, 0.001, 0.002, 0.001])
+        np.testing.assert_array_equal(full.step(0.01 * k, state).forces, changed[k])

@@ -30,7 +30,7 @@ from varact._validation import as_finite_array, as_finite_float, check_positive
 from varact.allocation import Allocator, ProblemBuilder, Status
 from varact.allocation.base import FunctionAllocator
 from varact.control.output import ControlOutput, StepTimings, TaskValues
-from varact.control.workspace import ProblemWorkspace, structure_of
+from varact.control.workspace import ProblemWorkspace
 from varact.errors import GuidanceError, ValidationError
 from varact.guidance import LawC, LawCPrime, PathFollower
 from varact.guidance._state import has_bias_terms
@@ -377,7 +377,7 @@ class Controller:
                 if self._reuse:
                     workspace = self._workspace
                     if workspace is not None and workspace.key == self._d_key \
-                            and workspace.structure == structure_of(tasks):
+                            and workspace.fits(tasks):
                         answer = workspace.allocate(tasks, bias, self._previous)
                         if answer is None or len(answer) != 2:
                             problem = workspace.refill(tasks, bias, self._previous)

@@ -61,7 +61,8 @@ class ProblemWorkspace:
         workspace's life.
     """
 
-    __slots__ = ("_Minv", "_MinvA", "_S", "_law_S", "_law_tasks", "_rows", "_targets", "_term",
+    __slots__ = ("_Minv", "_MinvA", "_S", "_law_S", "_law_tasks", "_law_weights", "_rows",
+                 "_targets", "_term",
                  "_sorted", "fused",
                  "guidance_rows", "key", "names", "order", "priorities", "problem", "structure")
 
@@ -97,7 +98,7 @@ class ProblemWorkspace:
         #: ``allocator``'s fused step for this structure (:mod:`varact.allocation.fused` for
         #: ``qp``, :mod:`varact.allocation.fused_pinv` for ``pinv-zeta``), or None
         self.fused = None
-        self._law_tasks = self._law_S = None
+        self._law_tasks = self._law_S = self._law_weights = None
         if allocator is not None and self._sorted:
             self.fused = FusedWeighted.for_problem(allocator, self.problem, self._Minv,
                                                    self._MinvA) \
@@ -106,6 +107,21 @@ class ProblemWorkspace:
                 self._law_S = _stacked_base(tasks, "S", self._S.shape)
                 if self._law_S is not None and _stacked_base(tasks, "target", (row,)) is not None:
                     self._law_tasks = tasks
+                    weights = [task.weight for task in tasks]
+                    if all(type(w) is float for w in weights):
+                        self._law_weights = weights
+
+    def fits(self, tasks: tuple[Any, ...]) -> bool:
+        """True when ``tasks`` have this workspace's :attr:`structure`.
+
+        A law that refills its own task objects in place (law C) hands the same tuple every
+        step: only the weights of those tasks can then differ (their names, rows and
+        priorities are fixed), so only they are compared.
+        """
+        if tasks is self._law_tasks and self._law_weights is not None \
+                and [task.weight for task in tasks] == self._law_weights:
+            return True
+        return self.structure == structure_of(tasks)
 
     def allocate(self, tasks: tuple[Any, ...], bias: Array, previous: Array | None
                  ) -> tuple[Any, ...] | None:
