@@ -203,10 +203,12 @@ class FusedWeighted:
         top = h_ref * plan.scale
         inv = 1.0 / top if top > 0 else 1.0
         _multiply(self.K, inv, self.K)  # H * inv and (Gw^T t) * -inv in one product
-        fixed = self.fixed
+        if not self.all_free:
+            return self._with_lost(previous)
         if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
-            lo, hi = [], []
-            for p, (step, low, high, _zone) in zip(previous.tolist(), self.steps, strict=True):
+            lo, hi, lo_x, hi_x = [], [], [], []
+            for p, (step, low, high, _zone), s in zip(previous.tolist(), self.steps,
+                                                      self.s_list, strict=True):
                 a = p - step  # lower <= upper: clip(a, lower, upper) written out
                 if a < low:
                     a = low
@@ -221,15 +223,8 @@ class FusedWeighted:
                     return None
                 lo.append(a)
                 hi.append(b)
-            if self.all_free:
-                lo_x = [a / s for a, s in zip(lo, self.s_list, strict=True)]
-                hi_x = [b / s for b, s in zip(hi, self.s_list, strict=True)]
-            else:
-                lo_x = [lo[i] / s for i, s in zip(self.free_list, self.s_list, strict=True)]
-                hi_x = [hi[i] / s for i, s in zip(self.free_list, self.s_list, strict=True)]
-                fixed = fixed.copy()
-                for i in self.lost:
-                    fixed[i] = _nearest_to_zero(lo[i], hi[i], self.steps[i][3])
+                lo_x.append(a / s)
+                hi_x.append(b / s)
             lo_bound, hi_bound = np.array(lo_x), np.array(hi_x)  # DAQP keeps them until the
         else:  # next call: new arrays
             lo, hi, lo_x, hi_x = self.lo, self.hi, self.lo_x, self.hi_x
@@ -240,19 +235,77 @@ class FusedWeighted:
         if x is None or status != "optimal":
             return backend, x, status, iterations
         tol = FEASIBILITY_TOL
-        values = x.tolist()
-        for value, low_x, high_x in zip(values, lo_x, hi_x, strict=True):
+        forces = []
+        for value, low_x, high_x, low, high, s in zip(x.tolist(), lo_x, hi_x, lo, hi,
+                                                      self.s_list, strict=True):
             # NaN fails the test; the general (relative) check and the general path judge
             # whatever fails it
             if not low_x - tol <= value <= high_x + tol:
                 return backend, x, status, iterations
-        if self.all_free:
-            forces = [value * s for value, s in zip(values, self.s_list, strict=True)]
-        else:  # the lost forces at their fixed values, the free ones from x
-            forces = fixed.copy()
-            for i, value, s in zip(self.free_list, values, self.s_list, strict=True):
-                forces[i] = value * s
+            force = value * s
+            if force < low:  # the guard of Allocator.allocate: round-off only
+                force = low
+            elif force > high:
+                force = high
+            forces.append(force)
         if not math.isfinite(sum(forces)):  # an infinite bound let an infinite value pass
+            return backend, x, status, iterations
+        command = np.array(forces)
+        residual = G @ command  # as the controller computes it from a refilled problem
+        residual += target  # G f - t
+        allocator.stats["calls"] += 1
+        return command, residual
+
+    def _with_lost(self, previous: Array | None) -> tuple[Array, Array] | tuple[Any, ...] | None:
+        """The bounds, solve and forces of :meth:`allocate` with some force lost.
+
+        The lost forces are fixed at the admissible value of their window nearest to 0 (as
+        :meth:`AllocationProblem._refresh` fixes them), the QP is on the free ones, and the
+        forces are assembled and clipped as :func:`~varact.allocation.hot_path._finish` does.
+        """
+        fixed = self.fixed
+        free, s_list = self.free_list, self.s_list
+        if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
+            lo, hi = [], []
+            for p, (step, low, high, _zone) in zip(previous.tolist(), self.steps, strict=True):
+                a = p - step
+                if a < low:
+                    a = low
+                elif a > high:
+                    a = high
+                b = p + step
+                if b < low:
+                    b = low
+                elif b > high:
+                    b = high
+                if a == b:  # pinned: maybe a rate-limit conflict to report
+                    return None
+                lo.append(a)
+                hi.append(b)
+            lo_x = [lo[i] / s for i, s in zip(free, s_list, strict=True)]
+            hi_x = [hi[i] / s for i, s in zip(free, s_list, strict=True)]
+            fixed = fixed.copy()
+            for i in self.lost:
+                fixed[i] = _nearest_to_zero(lo[i], hi[i], self.steps[i][3])
+            lo_bound, hi_bound = np.array(lo_x), np.array(hi_x)
+        else:
+            lo, hi, lo_x, hi_x = self.lo, self.hi, self.lo_x, self.hi_x
+            lo_bound, hi_bound = self.lo_bound, self.hi_bound
+        allocator = self.allocator
+        backend = allocator.backend
+        x, status, iterations = backend.solve_stacked(self.H, self.g, self.plan.no_rows, hi_bound,
+                                                      lo_bound)
+        if x is None or status != "optimal":
+            return backend, x, status, iterations
+        tol = FEASIBILITY_TOL
+        values = x.tolist()
+        for value, low_x, high_x in zip(values, lo_x, hi_x, strict=True):
+            if not low_x - tol <= value <= high_x + tol:  # NaN fails too
+                return backend, x, status, iterations
+        forces = fixed.copy()  # the lost forces at their fixed values, the free ones from x
+        for i, value, s in zip(free, values, s_list, strict=True):
+            forces[i] = value * s
+        if not math.isfinite(sum(forces)):
             return backend, x, status, iterations
         for i, (force, low, high) in enumerate(zip(forces, lo, hi, strict=True)):
             if force < low:  # the guard of Allocator.allocate: round-off only
@@ -260,7 +313,7 @@ class FusedWeighted:
             elif force > high:
                 forces[i] = high
         command = np.array(forces)
-        residual = G @ command  # as the controller computes it from a refilled problem
-        residual += target  # G f - t
+        residual = self.G @ command
+        residual += self.target  # G f - t
         allocator.stats["calls"] += 1
         return command, residual
