@@ -195,3 +195,46 @@ def test_a_law_weight_changed_between_steps_gives_a_new_problem_structure():
             follower.law_c.weights = (1.0, 1.0, 50.0)
         state = state + np.array([0.03, 0.02, 0.004, 0.001, 0.002, 0.001])
         np.testing.assert_array_equal(full.step(0.01 * k, state).forces, changed[k])
+
+
+@pytest.mark.parametrize("allocator", ["qp", "pinv-zeta", "wls", "hqp"])
+@pytest.mark.parametrize("effort_linear", [0.0, 0.05])
+def test_a_weakening_thruster_keeps_the_workspace_and_the_forces_of_a_fresh_build(
+        allocator, effort_linear):
+    """d ramps down every step (same lost set): the workspace takes each new d in place.
+
+    The forces are those of the records path (a new problem from ProblemBuilder.build every
+    step) to the last bit, through the ramp and past the step where the thruster is lost (a new
+    lost set: a new workspace).
+    """
+    from varact.control import Controller
+    from varact.guidance import Circle, FixedHeading, PathFollower
+    from varact.plant import crab3
+
+    def controller(records):
+        vehicle = crab3()
+        follower = PathFollower(Circle((0.0, 0.0), 10.0), vehicle.dynamics,
+                                orientation=FixedHeading(0.3))
+        return Controller(vehicle, follower, allocator, records=records,
+                          effort_linear=effort_linear)
+
+    fast, full = controller(False), controller(True)
+    state = np.array([-4.0, -12.0, 0.0, 0.5, 0.0, 0.0])
+    workspaces = []
+    for k in range(50):
+        d = np.array([max(0.0, 1.0 - 0.025 * k), 1.0, 1.0])  # 0 from k = 40 on
+        state = state + np.array([0.03, 0.02, 0.004, 0.001, 0.002, 0.001])
+        a, b = fast.step(0.01 * k, state, d), full.step(0.01 * k, state, d)
+        np.testing.assert_array_equal(a.forces, b.forces)
+        assert a.law == b.law and a.status == b.status
+        np.testing.assert_allclose(a.tasks.residuals, b.tasks.residuals, rtol=0, atol=1e-12)
+        workspaces.append(fast._workspace)
+    # one workspace while the thruster weakens; the selector drops the orientation task at
+    # d_1 = 5 % (k = 38: a new structure) and the thruster is lost at k = 40 (a new lost set)
+    assert len({id(w) for w in workspaces[:38]}) == 1
+    assert workspaces[39] is not workspaces[37] and workspaces[40] is not workspaces[39]
+    assert workspaces[45] is not workspaces[30]
+    if allocator == "qp" and effort_linear == 0.0:
+        assert workspaces[30].fused is not None
+    if allocator == "qp" and effort_linear > 0.0:  # d < 1 turns the L1 effort on: no fused step
+        assert workspaces[30].fused is None

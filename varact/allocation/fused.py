@@ -142,6 +142,19 @@ class FusedWeighted:
             return None
         return cls(allocator, problem, M_inv, M_inv_A)
 
+    def rebase(self, problem: AllocationProblem, M_inv_A: Array) -> bool:
+        """Take the problem's new efficiencies (same lost set) and ``M^-1 A``.
+
+        False when the fused step no longer applies (an L1 effort on a free force).
+        """
+        if problem.has_linear_effort:
+            return False
+        self.MinvA = M_inv_A
+        e_x = problem.e_x.copy()
+        self.uniform = e_x.tolist() == self.plan.ones
+        self.e_mu = e_x
+        return True
+
     def allocate(self, S: Array, y: Array, bias: Array, previous: Array | None
                  ) -> tuple[Array, Array] | tuple[Any, ...] | None:
         """The forces for this step, or what the general path needs to decide.

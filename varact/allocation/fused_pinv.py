@@ -93,6 +93,12 @@ class FusedPinvZeta:
             return None
         return cls(allocator, problem, M_inv, M_inv_A)
 
+    def rebase(self, problem: AllocationProblem, M_inv_A: Array) -> bool:
+        """Take the problem's new efficiencies (same lost set): ``M^-1 A``, rank and ``zeta``."""
+        self.MinvA = M_inv_A
+        self.k = zeta_rows(problem, self.allocator._rank(problem.actuation))[0]
+        return True
+
     def allocate(self, S: Array, y: Array, bias: Array, previous: Array | None
                  ) -> tuple[Array, Array] | None:
         """The forces for this step, or None when the general path must take it.

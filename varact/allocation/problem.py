@@ -405,6 +405,33 @@ class AllocationProblem:
         self.Gs = Gs
         self._prepare_rows_in_place(buffers)
 
+    def _rebase(self, effort_weight: Array, effort_linear: Array, efficiency: Array,
+                actuation: Array) -> bool:
+        """Take new efficiencies with the same lost set, in place; False if the set differs.
+
+        For a control loop whose efficiencies change with the same thrusters lost (a thruster
+        weakening): what depends on ``d`` alone (the effort arrays on the free forces, the
+        efficiency and actuation kept for reporting) is replaced, the rest is kept. The caller
+        then writes the rows for the new ``A`` and calls :meth:`_refresh`, which gives the
+        problem :meth:`from_checked` would assemble from the same parts, to the last bit. The
+        arguments obey the rules of :meth:`from_checked`.
+        """
+        if self.efficiency is None or self.free.size == 0 \
+                or not ((efficiency == 0.0) == self.lost).all():
+            return False
+        self.efficiency = efficiency
+        self.actuation = actuation
+        self.effort_weight = effort_weight
+        self.effort_linear = effort_linear
+        if self.free.size == self.n:
+            self.e_x = effort_weight
+            self.c_x = effort_linear
+        else:
+            self.e_x = effort_weight[self.free]
+            self.c_x = effort_linear[self.free]
+        self.has_linear_effort = bool(self.c_x.any())
+        return True
+
     def _prepare_rows_in_place(self, buffers: _RefreshBuffers) -> None:
         """:meth:`_prepare_rows` into ``buffers`` (the same arithmetic, fewer array calls).
 

@@ -376,8 +376,9 @@ class Controller:
             try:
                 if self._reuse:
                     workspace = self._workspace
-                    if workspace is not None and workspace.key == self._d_key \
-                            and workspace.fits(tasks):
+                    if workspace is not None and workspace.fits(tasks) \
+                            and (workspace.key == self._d_key
+                                 or workspace.rebase(self.builder, A, d)):
                         answer = workspace.allocate(tasks, bias, self._previous)
                         if answer is None or len(answer) != 2:
                             problem = workspace.refill(tasks, bias, self._previous)

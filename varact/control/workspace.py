@@ -143,6 +143,26 @@ class ProblemWorkspace:
         np.concatenate([task.target for task in tasks], out=targets)
         return fused.allocate(S, targets, bias, previous)
 
+    def rebase(self, builder: ProblemBuilder, A: Array, efficiency: Array) -> bool:
+        """Take a new efficiency vector with the same thrusters lost; False if they differ.
+
+        A thruster weakening changes ``d`` at every step. The problem's task structure and
+        limits stay; what depends on ``d`` is replaced as :meth:`ProblemBuilder.build` would
+        compute it (``M^-1 A``, the effort arrays), and the next :meth:`refill` or
+        :meth:`allocate` writes the rows for the new ``A``. The fused step takes the new
+        ``d`` too (or is dropped when it no longer applies: an L1 effort that ``d < 1`` turns
+        on). ``A`` and ``efficiency`` are checked by the caller; they are kept, not copied.
+        """
+        weight, linear = builder._effort(efficiency)
+        if not self.problem._rebase(weight, linear, efficiency, A):
+            return False
+        self._MinvA = builder.M_inv @ A  # as ProblemBuilder.build computes it
+        self.key = efficiency.tobytes()
+        fused = self.fused
+        if fused is not None and not fused.rebase(self.problem, self._MinvA):
+            self.fused = None
+        return True
+
     def refill(self, tasks: tuple[Any, ...], bias: Array, previous: Array | None
                ) -> AllocationProblem:
         """The problem for this step's ``tasks`` (same structure), bias and previous command.
