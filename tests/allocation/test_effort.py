@@ -114,3 +114,12 @@ def test_efficiency_effort_counts_efficiency_once():
     weight, linear = al.efficiency_effort([1.0, 0.5, 0.0], linear=0.1)
     np.testing.assert_array_equal(weight, 1.0)  # the rows already carry d
     np.testing.assert_allclose(linear[:2], [0.0, 0.1])
+
+
+def test_a_builder_refuses_an_effort_cap_below_one_when_built():
+    """The cap is checked once, when the builder is made (its problems use it unchecked)."""
+    from varact.allocation import ProblemBuilder
+    from varact.errors import ValidationError
+
+    with pytest.raises(ValidationError, match="effort_cap"):
+        ProblemBuilder(-np.ones(3), np.ones(3), M=np.eye(3), effort_cap=0.5)

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_array, check_positive
-from varact.allocation.effort import efficiency_effort
+from varact.allocation.effort import checked_efficiency_effort
 from varact.allocation.limits import ForceLimits, broadcast, nonnegative
 from varact.allocation.problem import AllocationProblem
 from varact.allocation.task import Task
@@ -80,7 +80,7 @@ class ProblemBuilder:
         With ``effort="efficiency"``: the scale of the L1 weight on the wasted part of a weak
         thruster's force; otherwise the L1 weights themselves (scalar or (n,)).
     effort_cap
-        Cap of the efficiency weights.
+        Cap of the efficiency weights' L1 factor ``1 / d_i - 1``, >= 1.
     """
 
     def __init__(
@@ -122,6 +122,9 @@ class ProblemBuilder:
         self.preferred = None if preferred is None else as_finite_array(
             "preferred", preferred, (self.n,))
         self._effort_cap = check_positive("effort_cap", effort_cap)
+        if self._effort_cap < 1:
+            raise ValidationError("effort_cap", "a value >= 1 (the largest 1 / d_i - 1)",
+                                  self._effort_cap)
         if isinstance(effort, str):
             if effort not in ("uniform", "efficiency"):
                 raise ValidationError("effort", "'uniform', 'efficiency' or an array", effort)
@@ -156,8 +159,9 @@ class ProblemBuilder:
                                   "effort='efficiency' needs efficiency=...")
         key = efficiency.tobytes()
         if key != self._weights_for:
-            weight, linear = efficiency_effort(efficiency, linear=self._linear_scale,
-                                               cap=self._effort_cap)
+            # d is checked by the caller (build, or the controller), linear and cap here
+            weight, linear = checked_efficiency_effort(efficiency, self._linear_scale,
+                                                       self._effort_cap)
             weight.setflags(write=False)  # shared by every problem built with this d
             linear.setflags(write=False)
             self._weights = (weight, linear)

@@ -54,6 +54,15 @@ def efficiency_effort(
     cap = check_positive("cap", cap)
     if cap < 1:
         raise ValidationError("cap", "a value >= 1", cap)
+    return checked_efficiency_effort(d, linear, cap)
+
+
+def checked_efficiency_effort(d: NDArray[np.float64], linear: float, cap: float
+                              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`efficiency_effort` of checked arguments, without validation.
+
+    For a builder that checked them once: ``d`` (n,) in [0, 1], ``linear >= 0``, ``cap >= 1``.
+    """
     with np.errstate(divide="ignore"):
         inverse = np.where(d > 0, 1.0 / np.where(d > 0, d, 1.0), np.inf)
     wasted = np.minimum(inverse - 1.0, cap)

@@ -7,7 +7,10 @@ then replayed through a fresh :class:`~varact.control.Controller`:
   headline's case);
 - law C': the twin propeller on a circle of radius 30 m;
 - the vectoring law: the vectored ROV with one antiparallel pair left (rank 2, one force axis,
-  no preferential direction) on a circle of radius 10 m.
+  no preferential direction) on a circle of radius 10 m;
+- law C with orientation while a thruster weakens: crab3 as in the first case, T1's efficiency
+  falling linearly from 1 to 0.3 over the run (a new ``d``, so a new ``A``, at every step: the
+  selector runs every step and the problem takes the new ``d``).
 
 For each: the guidance part of the step (``StepTimings.guidance``: input checks, law selection,
 law evaluation and task objects) and the whole ``controller.step``. Then the selector alone
@@ -40,8 +43,17 @@ class GuidanceRow:
     cpu_median_us: float
 
 
-def _cases() -> list[tuple[str, Any, Any, dict[str, Any], np.ndarray, np.ndarray]]:
-    """(label, vehicle, path, follower options, efficiencies, initial state) per case."""
+def _weakening(t: float) -> np.ndarray:
+    """crab3's efficiencies with T1 falling from 1 (t = 0) to 0.3 (t = 15 s)."""
+    return np.array([1.0 - 0.7 * min(t / 15.0, 1.0), 1.0, 1.0])
+
+
+def _efficiency(d: Any, t: float) -> np.ndarray:
+    return d(t) if callable(d) else d
+
+
+def _cases() -> list[tuple[str, Any, Any, dict[str, Any], Any, np.ndarray]]:
+    """(label, vehicle, path, follower options, efficiencies (or d(t)), initial state)."""
     from varact.guidance import Circle, FixedHeading
     from varact.plant import crab3, twin_propeller, vectored_rov
 
@@ -53,10 +65,13 @@ def _cases() -> list[tuple[str, Any, Any, dict[str, Any], np.ndarray, np.ndarray
          np.ones(2), np.array([0.0, -32.0, 0.0, 1.0, 0.0, 0.0])),
         ("law vectoring (vectored_rov, one pair)", vectored_rov(), Circle((0.0, 0.0), 10.0), {},
          np.array([1.0, 0.0, 0.0, 1.0]), np.array([0.0, -11.0, 0.0, 0.3, 0.0, 0.0])),
+        ("law C + orientation, T1 weakening (crab3, a new d every step)", crab3(),
+         Circle((0.0, 0.0), 10.0), {"orientation": FixedHeading(math.pi / 4)}, _weakening,
+         np.array([-4.0, -12.0, 0.0, 0.5, 0.0, 0.0])),
     ]
 
 
-def _record(vehicle: Any, path: Any, options: dict[str, Any], d: np.ndarray,
+def _record(vehicle: Any, path: Any, options: dict[str, Any], efficiency: Any,
             state: np.ndarray, steps: int) -> tuple[list[float], list[np.ndarray], set[str]]:
     """States of a closed-loop run (the controller's own forces through the actuator)."""
     from varact.control import Controller
@@ -73,6 +88,7 @@ def _record(vehicle: Any, path: Any, options: dict[str, Any], d: np.ndarray,
         t = k * dt
         times.append(t)
         states.append(state)
+        d = _efficiency(efficiency, t)
         out = controller.step(t, state, d)
         modes.add(out.law)
         thrust = vehicle.actuator.apply_checked(out.forces, previous, dt, d).thrust
@@ -81,7 +97,7 @@ def _record(vehicle: Any, path: Any, options: dict[str, Any], d: np.ndarray,
     return times, states, modes
 
 
-def _replay(vehicle: Any, path: Any, options: dict[str, Any], d: np.ndarray,
+def _replay(vehicle: Any, path: Any, options: dict[str, Any], efficiency: Any,
             times: list[float], states: list[np.ndarray]) -> np.ndarray:
     """Per step: guidance wall time, step wall time, step CPU time [us], shape (steps, 3)."""
     from varact.control import Controller
@@ -91,7 +107,9 @@ def _replay(vehicle: Any, path: Any, options: dict[str, Any], d: np.ndarray,
     controller = Controller(vehicle, follower, "qp", control_rate=100.0)
     controller.reset(states[0])
     out = np.empty((len(states), 3))
+    ds = [_efficiency(efficiency, t) for t in times]
     for k, (t, state) in enumerate(zip(times, states, strict=True)):
+        d = ds[k]
         start, cpu = perf_counter(), thread_time()
         result = controller.step(t, state, d)
         out[k] = result.timings.guidance, perf_counter() - start, thread_time() - cpu
