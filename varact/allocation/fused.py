@@ -50,7 +50,10 @@ _SCALE_RANGE = (1e-200, 1e200)
 #: above 1e100 times ``max |Gs|``)
 _TARGET_RANGE = 1e50
 
-_add, _dot, _multiply, _subtract, _take = np.add, np.dot, np.multiply, np.subtract, np.take
+_add, _multiply, _subtract = np.add, np.multiply, np.subtract
+#: ``np.dot`` without its ``__array_function__`` dispatch (the same C function, the same BLAS
+#: calls: every operand here is an ndarray)
+_dot = getattr(np.dot, "_implementation", np.dot)
 
 
 class FusedWeighted:
@@ -72,7 +75,7 @@ class FusedWeighted:
     __slots__ = ("G", "Gs", "GsT", "H", "K", "MinvA", "all_free", "allocator", "diag", "e_mu",
                  "fixed", "free", "free_list", "g", "hi", "hi_bound", "hi_x", "lo", "lo_bound",
                  "lo_x", "lost", "n", "norms", "nx", "plan", "row_weights", "neg_Minv", "s",
-                 "s_list", "squares", "squares_top", "steps", "target", "term", "uniform")
+                 "s_list", "scalar", "squares", "squares_top", "steps", "target", "term", "uniform")
 
     def __init__(self, allocator: Any, problem: AllocationProblem, M_inv: Array,
                  M_inv_A: Array) -> None:
@@ -106,6 +109,7 @@ class FusedWeighted:
         self.K = np.empty((nx + 1, nx))
         self.H, self.g = self.K[:nx], self.K[nx]
         self.diag = self.H.reshape(-1)[:: nx + 1]
+        self.scalar = np.empty(())
         self.GsT = self.Gs.T
         self.squares_top = self.squares if plan.whole_top else self.squares[plan.top]
         e_x = problem.e_x.copy()
@@ -179,19 +183,19 @@ class FusedWeighted:
         # the builder's rows: G = S M^-1 A, t = y_d + S (M^-1 n), kept negated (-t, exactly)
         _dot(S, self.MinvA, G)
         _dot(S, _dot(self.neg_Minv, bias), self.term)  # -(S M^-1 n)
-        _subtract(self.term, y, out=target)  # -t
+        _subtract(self.term, y, target)  # -t
         targets = target.tolist()
         if not math.isfinite(sum(targets)):
             return None  # the refill refuses it (GuidanceError)
         # the problem's scaled rows, without the power of two (it cancels exactly)
         if self.all_free:
-            _multiply(G, self.s, out=Gs)
+            _multiply(G, self.s, Gs)
         else:  # the free columns (AllocationProblem._refresh)
-            _take(G, self.free, 1, Gs)
-            _multiply(Gs, self.s, out=Gs)
-        _multiply(Gs, Gs, out=squares)
+            G.take(self.free, 1, Gs)
+            _multiply(Gs, self.s, Gs)
+        _multiply(Gs, Gs, squares)
         norms = _add.reduce(squares, 1, None, self.norms)
-        h_ref = float(self.row_weights @ norms) / self.nx
+        h_ref = float(_dot(self.row_weights, norms)) / self.nx
         if not _SCALE_RANGE[0] < h_ref < _SCALE_RANGE[1]:
             return None
         limit = _TARGET_RANGE * math.sqrt(h_ref)
@@ -207,15 +211,18 @@ class FusedWeighted:
         Gw, H, g, diag = plan.Gw, self.H, self.g, self.diag
         _multiply(Gs, plan.rho, Gw)
         _dot(self.GsT, Gw, H)
+        scalar = self.scalar  # a 0-d operand: no conversion of a Python float per call
+        scalar[()] = mu
         if self.uniform:
-            _add(diag, mu, diag)
+            _add(diag, scalar, diag)
         else:
-            _multiply(self.e_mu, mu, plan.effort_diag)
+            _multiply(self.e_mu, scalar, plan.effort_diag)
             _add(diag, plan.effort_diag, diag)
         _dot(plan.GwT, target, g)  # -(Gw^T t): negating a product and a sum is exact
         top = h_ref * plan.scale
         inv = 1.0 / top if top > 0 else 1.0
-        _multiply(self.K, inv, self.K)  # H * inv and (Gw^T t) * -inv in one product
+        scalar[()] = inv
+        _multiply(self.K, scalar, self.K)  # H * inv and (Gw^T t) * -inv in one product
         if not self.all_free:
             return self._with_lost(previous)
         if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
@@ -264,7 +271,7 @@ class FusedWeighted:
         if not math.isfinite(sum(forces)):  # an infinite bound let an infinite value pass
             return backend, x, status, iterations
         command = np.array(forces)
-        residual = G @ command  # as the controller computes it from a refilled problem
+        residual = _dot(G, command)  # as the controller computes it from a refilled problem
         residual += target  # G f - t
         allocator.stats["calls"] += 1
         return command, residual
@@ -326,7 +333,7 @@ class FusedWeighted:
             elif force > high:
                 forces[i] = high
         command = np.array(forces)
-        residual = self.G @ command
+        residual = _dot(self.G, command)
         residual += self.target  # G f - t
         allocator.stats["calls"] += 1
         return command, residual

@@ -38,7 +38,8 @@ _ROW_LIMIT = 1e300
 #: lies within a factor 2 above it, so targets below this times ``top * min s`` pass its check
 _HALF_RANGE = 0.5 * TARGET_RANGE
 
-_add, _dot = np.add, np.dot
+_add = np.add
+_dot = getattr(np.dot, "_implementation", np.dot)  # np.dot without its dispatch
 
 
 class FusedPinvZeta:
@@ -120,7 +121,7 @@ class FusedPinvZeta:
         # the refill's rows: G = S M^-1 A, t = y_d + S (M^-1 n)
         _dot(S, self.MinvA, G)
         _dot(S, _dot(self.Minv, bias), self.term)
-        _add(y, self.term, out=target)
+        _add(y, self.term, target)
         targets = target.tolist()
         values = G.ravel().tolist()
         if not math.isfinite(sum(targets) + sum(values)):
@@ -134,7 +135,7 @@ class FusedPinvZeta:
         forces = _pinv_solve(G[:k], target[:k]) if k else self.zeros.copy()
         if not math.isfinite(sum(forces.tolist())):
             return None  # the guard's fallback
-        residual = G @ forces  # as the controller computes it from a refilled problem
+        residual = _dot(G, forces)  # as the controller computes it from a refilled problem
         residual -= target  # G f - t
         self.allocator.stats["calls"] += 1
         return forces, residual

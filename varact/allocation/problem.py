@@ -393,14 +393,14 @@ class AllocationProblem:
                 for i in buffers.lost_indices:
                     fixed[i] = _nearest_to_zero(lo_list[i], hi_list[i], self.dead_zones[i])
                 self.fixed_forces = fixed
-                np.take(bounds, free, axis=1, out=buffers.bounds_x)
+                bounds.take(free, 1, buffers.bounds_x)
                 _divide(buffers.bounds_x, s, buffers.bounds_x)
             self.lo_x, self.hi_x = buffers.lo_x, buffers.hi_x
         Gs = buffers.Gs
         if all_free:
             _multiply(self.G, s, Gs)
         else:
-            np.take(self.G, free, axis=1, out=Gs)
+            self.G.take(free, 1, Gs)
             _multiply(Gs, s, Gs)
         self.Gs = Gs
         self._prepare_rows_in_place(buffers)
@@ -471,7 +471,7 @@ class AllocationProblem:
         norms = buffers.norms
         _multiply(Gs, Gs, buffers.squares)
         _add.reduce(buffers.squares, 1, None, norms)
-        h_ref = float(self.row_weights @ norms) / self.free.size
+        h_ref = float(_dot(self.row_weights, norms)) / self.free.size
         self.h_ref = h_ref if h_ref > 0 else 1.0
         self._normalised = None
         self._row_norms_squared = norms
@@ -539,7 +539,7 @@ class AllocationProblem:
         squares = Gs * Gs
         norms_squared = squares.sum(axis=1)
         size = self.free.size
-        h_ref = float(self.row_weights @ norms_squared) / size if size else 0.0
+        h_ref = float(_dot(self.row_weights, norms_squared)) / size if size else 0.0
         self.h_ref = h_ref if h_ref > 0 else 1.0
         self._normalised = None
         self._row_norms_squared = norms_squared
@@ -706,6 +706,8 @@ TARGET_RANGE = 1e100
 
 _add, _divide, _maximum, _minimum, _multiply = (np.add, np.divide, np.maximum, np.minimum,
                                                  np.multiply)
+#: ``np.dot`` without its ``__array_function__`` dispatch (the same C function, the same BLAS)
+_dot = getattr(np.dot, "_implementation", np.dot)
 
 #: Above this many task-row entries an in-place refresh normalises them with numpy.
 _PYTHON_MAX = 64

@@ -40,6 +40,8 @@ __all__ = ["Controller", "as_allocator", "as_follower"]
 
 Array = NDArray[np.float64]
 _FLOAT = np.dtype(np.float64)
+#: ``np.dot`` without its ``__array_function__`` dispatch (the same C function, the same BLAS)
+_dot = getattr(np.dot, "_implementation", np.dot)
 
 #: status of a step whose guidance could not produce finite tasks
 GUIDANCE_FAILED = "guidance-failed"
@@ -482,7 +484,7 @@ def _stacked_task_values(guidance_tasks, workspace: ProblemWorkspace,
                          command: Array) -> TaskValues:
     """:func:`_task_values` from the workspace's stacked arrays (three array operations)."""
     problem = workspace.problem
-    residual = problem.G @ command
+    residual = _dot(problem.G, command)
     residual -= problem.target
     if workspace.order is not None:
         residual = residual[workspace.order]

@@ -29,6 +29,9 @@ __all__ = ["ProblemWorkspace", "structure_of"]
 
 Array = NDArray[np.float64]
 
+#: ``np.dot`` without its ``__array_function__`` dispatch (the same C function, the same BLAS)
+_dot = getattr(np.dot, "_implementation", np.dot)
+
 
 def structure_of(tasks: tuple[Any, ...]) -> tuple[Any, ...]:
     """What must stay the same for a problem to be refilled: names, rows, priorities, weights.
@@ -180,8 +183,8 @@ class ProblemWorkspace:
             for task, rows in zip(tasks, self._rows, strict=True):
                 S[rows] = task.S
                 targets[rows] = task.target
-        np.dot(S, self._MinvA, out=problem.G)
-        np.dot(S, np.dot(self._Minv, bias), out=self._term)
+        _dot(S, self._MinvA, problem.G)
+        _dot(S, _dot(self._Minv, bias), self._term)
         np.add(targets, self._term, out=problem.target)
         total = sum(problem.target.tolist())
         if not math.isfinite(total):
