@@ -53,6 +53,7 @@ _TWO_PI = 2.0 * math.pi
 #: the laws' per-step path sets the fields of their frozen Task / TaskStack records directly
 #: (what :meth:`Task._unchecked` does), the targets checked finite on the scalars
 _new = object.__new__
+_empty = np.empty
 
 
 def _check_finite(name: str, value: float) -> None:
@@ -122,7 +123,8 @@ class LawC(PerStepLaw):
                                   weights)
         self.weights = tuple(check_positive(f"weights[{i}]", w) for i, w in enumerate(weights))
         #: the stacks :meth:`_tasks` refills in place (``reuse=True``), by number of tasks
-        self._reused: dict[int, tuple[TaskStack, NDArray[np.float64], tuple[dict, ...]]] = {}
+        #: (stack, its S rows flat, the speed, course and orientation (or None) task fields)
+        self._reused: dict[int, tuple[Any, ...]] = {}
 
     def tasks(self, t: float, state: ArrayLike, s: float, orientation: bool = True) -> TaskStack:
         """Evaluate the law.
@@ -189,10 +191,6 @@ class LawC(PerStepLaw):
         if not (math.isfinite(nu_dot_d) and math.isfinite(course_target)):
             _check_finite("speed", nu_dot_d)
             _check_finite("course", course_target)
-        info: dict[str, float] = {
-            "delta": delta, "delta_dot": delta_dot, "nu_ref": nu_ref,
-            "nu_dot_d": nu_dot_d, "beta_dot_d": beta_dot_d, "psi_dot_d": psi_dot_d,
-        }
         target = self.orientation
         if orientation and target is not None:
             kind = type(target)
@@ -219,18 +217,51 @@ class LawC(PerStepLaw):
                     theta_d, theta_d_dot, theta_d_ddot = target.reference(context)
             r_dot_d = (theta_d_ddot + self.k1 * (theta_d_dot - r)
                        + self.k0 * (_PI - (_PI - (theta_d - theta_m)) % _TWO_PI))
-            _check_finite("orientation", r_dot_d)
-            info["theta_d"] = theta_d
-            info["r_dot_d"] = r_dot_d
-            targets = np.array([nu_dot_d, course_target, r_dot_d])
+            if not math.isfinite(r_dot_d):
+                _check_finite("orientation", r_dot_d)
+            info: dict[str, float] = {
+                "delta": delta, "delta_dot": delta_dot, "nu_ref": nu_ref,
+                "nu_dot_d": nu_dot_d, "beta_dot_d": beta_dot_d, "psi_dot_d": psi_dot_d,
+                "theta_d": theta_d, "r_dot_d": r_dot_d,
+            }
+            # the tasks' targets are views of one new array (nothing writes to a task's
+            # arrays); filled entry by entry, the same doubles as np.array of the floats
+            targets = _empty(3)
+            targets[2] = r_dot_d
         else:
-            targets = np.array([nu_dot_d, course_target])
-        # the tasks' targets are views of one new array (nothing writes to a task's arrays)
+            info = {
+                "delta": delta, "delta_dot": delta_dot, "nu_ref": nu_ref,
+                "nu_dot_d": nu_dot_d, "beta_dot_d": beta_dot_d, "psi_dot_d": psi_dot_d,
+            }
+            targets = _empty(2)
+        targets[0] = nu_dot_d
+        targets[1] = course_target
         cb = math.cos(beta)
         sb = math.sin(beta)
-        w_speed, w_course, w_orient = self.weights
         if reuse:
-            return self._refill(targets, cb, sb, errors, at_end, info)
+            parts = self._reused.get(targets.size)
+            if parts is None:
+                return self._refill(targets, cb, sb, errors, at_end, info)
+            # _refill, written out (the stack of this number of tasks exists)
+            stack, flat, speed_fields, course_fields, orientation_fields = parts
+            flat[0] = cb
+            flat[1] = sb
+            flat[3] = -sb
+            flat[4] = cb
+            weights = self.weights
+            speed_fields["target"] = targets[0:1]
+            speed_fields["weight"] = weights[0]
+            course_fields["target"] = targets[1:2]
+            course_fields["weight"] = weights[1]
+            if orientation_fields is not None:
+                orientation_fields["target"] = targets[2:3]
+                orientation_fields["weight"] = weights[2]
+            record = stack.__dict__
+            record["errors"] = errors
+            record["finished"] = at_end and self.target.end == "stop"
+            record["info"] = info
+            return stack
+        w_speed, w_course, w_orient = self.weights
         speed_task = _new(Task)
         speed_task.__dict__.update(name="speed", S=np.array([[cb, sb, 0.0]]),
                                    target=targets[0:1], priority=1, weight=w_speed)
@@ -256,7 +287,11 @@ class LawC(PerStepLaw):
 
     def _refill(self, targets: NDArray[np.float64], cb: float, sb: float, errors: PathErrors,
                 at_end: bool, info: dict[str, float]) -> TaskStack:
-        """The reused stack of :meth:`_tasks` (``reuse=True``), refilled for this step."""
+        """The reused stack of :meth:`_tasks` (``reuse=True``), refilled for this step.
+
+        :meth:`_tasks` refills an existing stack itself (the same steps, written out); this
+        builds it the first time for its number of tasks, then refills it.
+        """
         count = targets.size
         parts = self._reused.get(count)
         if parts is None:
@@ -269,21 +304,20 @@ class LawC(PerStepLaw):
                           for i, (name, priority) in enumerate(
                               (("speed", 1), ("course", 1), ("orientation", 2))[:count]))
             stack = TaskStack._unchecked(tasks, self.name, errors, False, info)
-            parts = self._reused[count] = (stack, rows.reshape(-1),
-                                           tuple(task.__dict__ for task in tasks))
-        stack, flat, fields = parts
+            fields = [task.__dict__ for task in tasks]
+            parts = self._reused[count] = (stack, rows.reshape(-1), fields[0], fields[1],
+                                           fields[2] if count == 3 else None)
+        stack, flat, speed, course, orientation = parts
         flat[0] = cb
         flat[1] = sb
         flat[3] = -sb
         flat[4] = cb
         weights = self.weights
-        speed, course = fields[0], fields[1]
         speed["target"] = targets[0:1]
         speed["weight"] = weights[0]
         course["target"] = targets[1:2]
         course["weight"] = weights[1]
-        if count == 3:
-            orientation = fields[2]
+        if orientation is not None:
             orientation["target"] = targets[2:3]
             orientation["weight"] = weights[2]
         record = stack.__dict__

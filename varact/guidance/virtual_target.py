@@ -25,6 +25,10 @@ __all__ = ["END_BEHAVIOURS", "PathErrors", "VirtualTarget"]
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
 
+#: builds a named tuple from a tuple of its fields (what its generated ``__new__`` does, without
+#: the keyword handling): the per-step path's :class:`PathErrors`
+_new_tuple = tuple.__new__
+
 #: what happens when the target reaches the end of an open path
 END_BEHAVIOURS = ("stop", "hold", "error")
 
@@ -150,8 +154,8 @@ class VirtualTarget:
         # error_rates (eq. 8)
         s1_dot = nu * cos_psi - s_dot * (1.0 - kappa * y1)
         y1_dot = nu * math.sin(psi) - kappa * s_dot * s1
-        return PathErrors(point_s, x_path, y_path, theta_c, kappa, dkappa, s1, y1, nu, beta,
-                          psi, s_dot, s1_dot, y1_dot, at_end)
+        return _new_tuple(PathErrors, (point_s, x_path, y_path, theta_c, kappa, dkappa, s1, y1,
+                                       nu, beta, psi, s_dot, s1_dot, y1_dot, at_end))
 
     def rate(self, state: ArrayLike, s: float) -> float:
         """Return the target speed ``s_dot`` [m/s] (clamped at the ends of an open path)."""

@@ -106,7 +106,37 @@ class Circle(Arc):
         sweep = -2.0 * math.pi if clockwise else 2.0 * math.pi
         super().__init__(center, radius, start_angle, sweep)
 
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        # the written-out _closed_values below is this class's _local and total_turn: a
+        # subclass that changes either gets the general one back
+        if "_closed_values" not in vars(cls) and any(
+                name in vars(cls) for name in ("_local", "total_turn", "_turn")):
+            cls._closed_values = Path._closed_values  # type: ignore[method-assign]
+
     @property
     def total_turn(self) -> float:
         """``+-2 pi`` [rad]."""
         return 2.0 * math.pi * self.direction
+
+    def _closed_values(self, s: float) -> tuple[float, float, float, float, float, float]:
+        """:meth:`Path._closed_values` with :meth:`Arc._local` written out (the per-step path).
+
+        The same operations in the same order as the general lap counting and ``_local``, so
+        the same floating-point results.
+        """
+        length = self.length
+        laps = math.floor(s / length)
+        local = s - laps * length
+        if local >= length:  # rounding at the wrap
+            local -= length
+            laps += 1
+        kappa = self._kappa
+        heading = self._heading0 + local * kappa
+        polar = heading - self.direction * 0.5 * math.pi
+        radius = self.radius
+        x = self.cx + radius * math.cos(polar)
+        y = self.cy + radius * math.sin(polar)
+        if laps:
+            heading += laps * (2.0 * math.pi * self.direction)
+        return s, x, y, heading, kappa, 0.0
