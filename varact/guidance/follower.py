@@ -182,6 +182,7 @@ class PathFollower:
         self.unified = self._no_preferential_direction() if unified == "auto" else unified
         self.lateral_authority: float | None = None
         self._hold_heading: float | None = None
+        self._forget_plain_c()
 
     @property
     def mode(self) -> str | None:
@@ -229,7 +230,32 @@ class PathFollower:
         self.decision = None
         self._turning_of = None
         self._hold_heading = None
+        self._forget_plain_c()
         return self.s
+
+    def _forget_plain_c(self) -> None:
+        """Drop the law-C plan of :meth:`_step_tasks` (see :meth:`_plan_plain_c`)."""
+        self._plain_c: LawDecision | None = None
+        self._plain_c_for: LawDecision | None = None
+        self._plain_c_law: LawC | None = None
+        self._plain_c_orientation: OrientationTarget | None = None
+
+    def _plan_plain_c(self, decision: LawDecision, law_c: LawC) -> None:
+        """Let :meth:`_step_tasks` run law C alone while ``decision`` stays the decision.
+
+        For a law-C decision whose lateral authority keeps it out of the unified blend
+        whatever ``unified`` and ``law`` are: :meth:`_evaluate` then always takes the law-C
+        branch, and after its first pass (the mode recorded, the held heading cleared) that
+        branch only calls ``law_c._tasks``. The plan holds while the decision, the law-C object
+        and its orientation target are the same objects; a new decision, :meth:`reset` and
+        :meth:`safe_stop` drop it.
+        """
+        self._plain_c_for = decision
+        self._plain_c_law = law_c
+        self._plain_c_orientation = law_c.orientation
+        lam = self.authority(decision.measures)
+        blend = 1e-3 < lam < 0.999 and decision.measures.get("turn_spread", 0.0) > 1e-9
+        self._plain_c = None if blend else decision
 
     def _law_c_prime(self, forward_axis: float) -> LawCPrime | str:
         """The C' law for this axis, or the reason it is unavailable."""
@@ -260,6 +286,7 @@ class PathFollower:
 
     def safe_stop(self, t: float, state: ArrayLike, A: ArrayLike, reason: str) -> TaskStack:
         """The tasks of mode ``"none"``: slow down and hold the heading (module docstring)."""
+        self._forget_plain_c()
         x, y, theta, u, v, r = (float(value) for value in np.asarray(state, dtype=float))
         if self._hold_heading is None:
             self._hold_heading = theta
@@ -362,6 +389,12 @@ class PathFollower:
         if decision is None or A is not self._decided_for:
             decision = self._decide(t, A, lower, upper)
             self._decided_for = A
+        elif decision is self._plain_c:  # law C again, nothing else to do (_plan_plain_c)
+            law_c = self.law_c
+            if law_c is self._plain_c_law and law_c.orientation is self._plain_c_orientation:
+                x, y, theta_m, u, v, r = values
+                return law_c._tasks(t, x, y, theta_m, u, v, r, self.s, decision.orientation,
+                                    reuse)
         return self._evaluate(t, state, values, A, lower, upper, decision, reuse)
 
     def _evaluate(self, t: float, state: ArrayLike, values: list[float] | None, A: ArrayLike,
@@ -392,6 +425,9 @@ class PathFollower:
                 else "C"
             if mode != self._mode:
                 self._record(t, mode, decision.reason)
+            if decision is not self._plain_c_for or law_c is not self._plain_c_law \
+                    or law_c.orientation is not self._plain_c_orientation:
+                self._plan_plain_c(decision, law_c)
             if values is None:
                 t = as_finite_float("t", t)
                 values = unpack_state(state)
