@@ -58,7 +58,6 @@ from varact._validation import as_finite_float, check_positive
 from varact.errors import LawUnavailableError, ValidationError
 from varact.guidance._state import PerStepLaw, bias_values, has_bias_terms, unpack_state
 from varact.guidance.approach import ApproachAngle
-from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
 from varact.guidance.law_c import _check_finite
 from varact.guidance.speed import SpeedReference, as_speed_reference
 from varact.guidance.tasks import LateralRow, Task, TaskStack, no_lateral_force_task
@@ -68,6 +67,12 @@ __all__ = ["ForwardTurnModel", "LawCPrime", "preferential_direction_factor"]
 
 _YAW_ROW = np.array([[0.0, 0.0, 1.0]])
 _YAW_ROW.setflags(write=False)
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+#: the per-step path sets the fields of its frozen Task / TaskStack records directly (what
+#: Task._unchecked does)
+_new = object.__new__
+_empty = np.empty
 
 
 class ForwardTurnModel:
@@ -354,17 +359,37 @@ class LawCPrime(PerStepLaw):
 
     def _tasks(self, t: float, values: tuple[float, ...] | list[float], s: float,
                A: ArrayLike | None) -> TaskStack:
-        """:meth:`tasks` from a checked time and state (six floats): the per-step path."""
+        """:meth:`tasks` from a checked time and state (six floats): the per-step path.
+
+        The approach angle's rates (:meth:`ApproachAngle.rates`), the target acceleration and
+        ``y1_ddot`` (:mod:`varact.guidance.frenet`) are written out for the default approach
+        angle: the same operations in the same order, so the same floating-point results.
+        """
         x, y, theta_m, u, v, r = values
         errors = self.target._errors(x, y, theta_m, u, v, s)
+        (_, _, _, theta_c, kappa, dkappa, s1, y1, nu, beta, psi, s_dot, s1_dot, y1_dot,
+         at_end) = errors
         alpha = self.model.alpha
         ca, sa = self._ca, self._sa
-        u_ref, u_ref_dot, u_ref_ddot = self.speed(t)
+        speed = self.speed
+        if type(speed) is SpeedReference and speed.function is None:  # a constant reference
+            u_ref, u_ref_dot, u_ref_ddot = speed.value, 0.0, 0.0
+        else:
+            u_ref, u_ref_dot, u_ref_ddot = speed(t)
         u_rho = ca * u + sa * v
-        forward = u_ref_dot + self.k_u * (u_ref - u_rho)
-        forward_jerk = u_ref_ddot - self.k_u * forward
-        nu = errors.nu
-        delta, delta_dot, _ = self.approach.rates(errors.y1, errors.y1_dot)
+        k_u = self.k_u
+        forward = u_ref_dot + k_u * (u_ref - u_rho)
+        forward_jerk = u_ref_ddot - k_u * forward
+        approach = self.approach
+        plain_approach = type(approach) is ApproachAngle
+        if plain_approach:  # ApproachAngle.rates, written out
+            k_delta = approach.k_delta
+            tanh = math.tanh(k_delta * y1)
+            gain = -approach.theta_a * k_delta * (1.0 - tanh * tanh)
+            delta = -approach.theta_a * tanh
+            delta_dot = gain * y1_dot
+        else:
+            delta, delta_dot, _ = approach.rates(y1, y1_dot)
         w_speed, w_course = self._row_weights
         state_array = np.array(values, dtype=float)
         bias = None
@@ -373,12 +398,18 @@ class LawCPrime(PerStepLaw):
         if lateral is not None:
             bias = bias_values(self.dynamics, self._bias_terms, values, state_array)
             head = (self._lateral.task(lateral, bias, w_speed),)
-        _check_finite("speed", forward)
-        speed_task = Task._unchecked("speed", self._speed_row, np.array([forward]), 1, w_speed)
-        finished = errors.at_end and self.target.end == "stop"
+        if not math.isfinite(forward):
+            _check_finite("speed", forward)
+        speed_target = _empty(1)
+        speed_target[0] = forward
+        speed_task = _new(Task)
+        speed_task.__dict__.update(name="speed", S=self._speed_row, target=speed_target,
+                                   priority=1, weight=w_speed)
+        finished = at_end and self.target.end == "stop"
+        k1, k0 = self.k1, self.k0
         if nu < self.min_speed:
-            heading_d = errors.theta_c + delta - alpha
-            r_dot = -self.k1 * r + self.k0 * wrap_angle(heading_d - theta_m)
+            heading_d = theta_c + delta - alpha
+            r_dot = -k1 * r + k0 * (_PI - (_PI - (heading_d - theta_m)) % _TWO_PI)
             _check_finite("course", r_dot)
             course = Task._unchecked("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
             return TaskStack._unchecked((*head, speed_task, course), self.name, errors, finished,
@@ -391,44 +422,54 @@ class LawCPrime(PerStepLaw):
         nu2 = nu * nu
         nu_dot = (u * u_dot + v * v_dot) / nu
         beta_dot = (u * v_dot - v * u_dot) / nu2
-        psi = errors.psi
-        psi_dot = r + beta_dot - errors.kappa * errors.s_dot
+        psi_dot = r + beta_dot - kappa * s_dot
         # beta_dd = N_dot / nu^2 - N D_dot / nu^4, N = u v_dot - v u_dot, D = nu^2
         numerator = u * v_dot - v * u_dot
         d_dot = 2.0 * (u * u_dot + v * v_dot)
         b0 = (u * uv_dd_0[1] - v * uv_dd_0[0]) / nu2 - numerator * d_dot / (nu2 * nu2)
         b1 = (u * uv_dd_1[1] - v * uv_dd_1[0]) / nu2
-        if errors.at_end:
+        cos_psi, sin_psi = math.cos(psi), math.sin(psi)
+        if at_end:
             s_ddot = 0.0
+        else:  # frenet.target_acceleration
+            s_ddot = nu_dot * cos_psi - nu * sin_psi * psi_dot + self.target.k_s * s1_dot
+        theta_c_ddot = dkappa * s_dot ** 2 + kappa * s_ddot
+        # frenet.error_accelerations (its y1_ddot)
+        kappa_dot = dkappa * s_dot
+        y1_ddot = (nu_dot * sin_psi + nu * cos_psi * psi_dot
+                   - (kappa_dot * s_dot + kappa * s_ddot) * s1 - kappa * s_dot * s1_dot)
+        if plain_approach:
+            delta_ddot = gain * (y1_ddot - 2.0 * k_delta * tanh * y1_dot * y1_dot)
         else:
-            s_ddot = target_acceleration(nu, nu_dot, psi, psi_dot, errors.s1_dot,
-                                         self.target.k_s)
-        theta_c_ddot = errors.dkappa * errors.s_dot ** 2 + errors.kappa * s_ddot
-        _, y1_ddot = error_accelerations(
-            nu, nu_dot, psi, psi_dot, errors.s1, errors.y1, errors.s1_dot, errors.y1_dot,
-            errors.kappa, errors.dkappa, errors.s_dot, s_ddot)
-        _, _, delta_ddot = self.approach.rates(errors.y1, errors.y1_dot, y1_ddot)
+            _, _, delta_ddot = approach.rates(y1, y1_dot, y1_ddot)
         factor = 1.0 + b1
         if factor < self.factor_tolerance:
             raise LawUnavailableError(
                 f"law C' lost its preferential direction at this state: the factor "
                 f"1 + d beta_dd/d r_dot = {factor:.3g} < {self.factor_tolerance:g} "
-                f"(beta = {math.degrees(errors.beta):.1f} deg, nu = {nu:.3g} m/s), so the course "
+                f"(beta = {math.degrees(beta):.1f} deg, nu = {nu:.3g} m/s), so the course "
                 f"cannot be steered through the yaw")
-        rhs = (theta_c_ddot - b0 + delta_ddot + self.k1 * (delta_dot - psi_dot)
-               + self.k0 * wrap_angle(delta - psi))
+        rhs = (theta_c_ddot - b0 + delta_ddot + k1 * (delta_dot - psi_dot)
+               + k0 * (_PI - (_PI - (delta - psi)) % _TWO_PI))
         r_dot = float(rhs / factor)
         b0, b1, factor = float(b0), float(b1), float(factor)
-        _check_finite("course", r_dot)
-        course = Task._unchecked("course", _YAW_ROW, np.array([r_dot]), 1, w_course)
+        if not math.isfinite(r_dot):
+            _check_finite("course", r_dot)
+        course_target = _empty(1)
+        course_target[0] = r_dot
+        course = _new(Task)
+        course.__dict__.update(name="course", S=_YAW_ROW, target=course_target, priority=1,
+                               weight=w_course)
         info = {
             "delta": delta, "delta_dot": delta_dot, "delta_ddot": delta_ddot,
             "beta_dot": beta_dot, "beta_ddot": b0 + b1 * r_dot, "factor": factor,
             "psi_dot": psi_dot, "nu_dot": nu_dot, "u_rho_dot_d": forward, "r_dot_d": r_dot,
             "low_speed": False,
         }
-        return TaskStack._unchecked((*head, speed_task, course), self.name, errors, finished,
-                                    info)
+        stack = _new(TaskStack)
+        stack.__dict__.update(tasks=(*head, speed_task, course), law=self.name, errors=errors,
+                              finished=finished, info=info)
+        return stack
 
     def __repr__(self) -> str:
         return (f"LawCPrime({self.target!r}, forward_axis={self.forward_axis:g}, "
