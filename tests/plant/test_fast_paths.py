@@ -201,6 +201,36 @@ def test_float_bias_terms_equal_the_array_bias(name):
                                        atol=1e-14 * np.abs(want).max())
 
 
+@pytest.mark.parametrize("name", ["fossen", "fossen-no-coriolis", "supply"])
+def test_float_bias_jacobian_rows_are_the_array_jacobian_bit_for_bit(name):
+    # the guidance's per-step path (laws C' and vectoring) reads these rows: the same
+    # element-wise operations and the same two NumPy momenta give the same bits, zeros and
+    # signed zeros included
+    model = MODELS[name]
+    rng = np.random.default_rng(6)
+    states = list(_random_states(rng, 300))
+    states += [np.array([1.0, 2.0, 0.3, 0.0, -0.0, 0.0]),
+               np.array([0.0, 0.0, 0.0, -0.0, 0.0, -0.0])]
+    for k, state in enumerate(states):
+        if k % 3 == 0:  # magnitudes far from 1
+            state = state * np.exp(rng.uniform(-8.0, 8.0, 6))
+        want = model.bias_jacobian(state)
+        got = np.array(model.bias_jacobian_rows(state))
+        assert got.tobytes() == want.tobytes()
+        assert np.array(model.bias_jacobian_rows(state[3:])).tobytes() == want.tobytes()
+
+
+def test_a_model_that_overrides_the_jacobian_alone_is_called_through_it():
+    from varact.guidance._state import has_bias_jacobian_rows
+
+    class StifferSway(Fossen3DOF):
+        def bias_jacobian(self, state):
+            return 2.0 * super().bias_jacobian(state)
+
+    assert has_bias_jacobian_rows(FOSSEN)
+    assert not has_bias_jacobian_rows(StifferSway(50.0, 12.0))
+
+
 def test_the_float_rk_steps_are_the_array_steps_bit_for_bit():
     def rates(t, x):
         return np.array([x[1], -math.sin(x[0]) + 0.3 * math.cos(t), x[3] * x[2], -x[2],

@@ -34,6 +34,14 @@ def has_bias_terms(dynamics: object) -> bool:
     return has_float_twin(dynamics, "bias", "bias_terms")
 
 
+def has_bias_jacobian_rows(dynamics: object) -> bool:
+    """Whether ``dynamics`` has the float twin ``bias_jacobian_rows`` of ``bias_jacobian``.
+
+    The plant's rule, as :func:`has_bias_terms`.
+    """
+    return has_float_twin(dynamics, "bias_jacobian", "bias_jacobian_rows")
+
+
 def bias_values(dynamics: object, twin: bool, values: tuple[float, ...] | list[float],
                 state: np.ndarray) -> tuple[float, ...] | list[float]:
     """The model's bias ``n`` at the state, as three floats.

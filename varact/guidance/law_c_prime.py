@@ -56,7 +56,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_positive
 from varact.errors import LawUnavailableError, ValidationError
-from varact.guidance._state import PerStepLaw, bias_values, has_bias_terms, unpack_state
+from varact.guidance._state import (
+    PerStepLaw,
+    bias_values,
+    has_bias_jacobian_rows,
+    has_bias_terms,
+    unpack_state,
+)
 from varact.guidance.approach import ApproachAngle
 from varact.guidance.law_c import _check_finite
 from varact.guidance.speed import SpeedReference, as_speed_reference
@@ -124,6 +130,7 @@ class ForwardTurnModel:
         self._E_inv = self.E_inv.tolist()
         self._wx, self._wy = -s, c
         self._uv_from_task = self.E_inv[:2, :].copy()
+        self._jacobian_rows = has_bias_jacobian_rows(dynamics)
 
     def accelerations(self, state: ArrayLike, forward_acceleration: float,
                       forward_jerk: float) -> tuple[NDArray[np.float64], NDArray[np.float64],
@@ -158,10 +165,14 @@ class ForwardTurnModel:
         nu0 = e00 * forward_acceleration + e02 * lateral_bias
         nu1 = e10 * forward_acceleration + e12 * lateral_bias
         nu2 = e20 * forward_acceleration + e22 * lateral_bias
-        (j00, j01, j02), (j10, j11, j12), _ = self.dynamics.bias_jacobian(state).tolist()
+        dynamics = self.dynamics
+        if self._jacobian_rows:
+            (j00, j01, j02), (j10, j11, j12), _ = dynamics.bias_jacobian_rows(state)
+        else:
+            (j00, j01, j02), (j10, j11, j12), _ = dynamics.bias_jacobian(state).tolist()
         l0, l1, l2 = wx * j00 + wy * j10, wx * j01 + wy * j11, wx * j02 + wy * j12
         lateral_rate = l0 * nu0 + l1 * nu1 + l2 * nu2
-        heading = getattr(self.dynamics, "bias_heading_derivative", None)
+        heading = getattr(dynamics, "bias_heading_derivative", None)
         if heading is not None:  # a bias that turns with the heading (a known current)
             turned = heading(state)
             lateral_rate += float(wx * turned[0] + wy * turned[1]) * float(state[5])

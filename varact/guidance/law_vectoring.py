@@ -50,9 +50,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_float, check_nonnegative, check_positive
 from varact.errors import ValidationError
-from varact.guidance._state import PerStepLaw, bias_values, has_bias_terms, unpack_state
+from varact.guidance._state import (
+    PerStepLaw,
+    bias_values,
+    has_bias_jacobian_rows,
+    has_bias_terms,
+    unpack_state,
+)
 from varact.guidance.approach import ApproachAngle
-from varact.guidance.frenet import error_accelerations, target_acceleration, wrap_angle
 from varact.guidance.law_c import _check_finite
 from varact.guidance.speed import SpeedReference, as_speed_reference
 from varact.guidance.tasks import LateralRow, Task, TaskStack
@@ -62,6 +67,16 @@ __all__ = ["LawVectoring"]
 
 _YAW_ROW = np.array([[0.0, 0.0, 1.0]])
 _YAW_ROW.setflags(write=False)
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+#: the per-step path sets the fields of its frozen Task / TaskStack records directly (what
+#: Task._unchecked does)
+_new = object.__new__
+_empty = np.empty
+#: the keys of :meth:`LawVectoring.wanted_force`, in the order of ``_wanted_terms``
+_WANTED = ("chi_d", "chi_d_dot", "chi_d_ddot", "a_x", "a_y", "F_x", "F_y", "F_dot_x",
+           "F_dot_y", "F_ddot_x", "F_ddot_y", "nu_dot_u", "nu_dot_v", "delta", "delta_dot",
+           "e_v")
 
 
 class LawVectoring(PerStepLaw):
@@ -140,6 +155,7 @@ class LawVectoring(PerStepLaw):
         self._ca, self._sa = c, s
         self._M_rows = self.M.tolist()
         self._bias_terms = has_bias_terms(dynamics)
+        self._jacobian_rows = has_bias_jacobian_rows(dynamics)
 
     @property
     def forward_axis(self) -> float:
@@ -173,26 +189,52 @@ class LawVectoring(PerStepLaw):
     def _wanted(self, t: float, values: tuple[float, ...] | list[float],
                 full: NDArray[np.float64], errors: PathErrors,
                 bias: list[float]) -> dict[str, float]:
-        """:meth:`wanted_force` from checked values (the per-step path).
+        """:meth:`wanted_force` from checked values.
 
         ``values`` and ``full``: the state as floats and as an array; ``errors`` its path
         errors, ``bias`` the model's ``n(state)``.
         """
+        return dict(zip(_WANTED, self._wanted_terms(t, values, full, errors, bias),
+                        strict=True))
+
+    def _wanted_terms(self, t: float, values: tuple[float, ...] | list[float],
+                      full: NDArray[np.float64], errors: PathErrors,
+                      bias: list[float]) -> tuple[float, ...]:
+        """:meth:`_wanted` as a tuple in the order of ``_WANTED`` (the per-step path).
+
+        The approach angle's rates (:meth:`ApproachAngle.rates`), the target acceleration and
+        ``y1_ddot`` (:mod:`varact.guidance.frenet`) are written out for the default approach
+        angle: the same operations in the same order, so the same floating-point results.
+        """
         x, y, theta, u, v, r = values
-        y1_dot = errors.y1_dot
-        speed, speed_dot, _ = self.speed(t)
+        (_, _, _, theta_c, kappa, dkappa, s1, y1, nu, _, psi, s_dot, s1_dot, y1_dot,
+         at_end) = errors
+        speed_reference = self.speed
+        if type(speed_reference) is SpeedReference and speed_reference.function is None:
+            speed, speed_dot = speed_reference.value, 0.0
+        else:
+            speed, speed_dot, _ = speed_reference(t)
         ct, st = math.cos(theta), math.sin(theta)
         px_dot, py_dot = ct * u - st * v, st * u + ct * v
-        nu = errors.nu
-        delta, delta_dot, _ = self.approach.rates(errors.y1, y1_dot)
-        chi = errors.theta_c + delta
-        chi_dot = errors.kappa * errors.s_dot + delta_dot
+        approach = self.approach
+        plain_approach = type(approach) is ApproachAngle
+        if plain_approach:  # ApproachAngle.rates, written out
+            k_delta = approach.k_delta
+            tanh = math.tanh(k_delta * y1)
+            gain = -approach.theta_a * k_delta * (1.0 - tanh * tanh)
+            delta = -approach.theta_a * tanh
+            delta_dot = gain * y1_dot
+        else:
+            delta, delta_dot, _ = approach.rates(y1, y1_dot)
+        chi = theta_c + delta
+        chi_dot = kappa * s_dot + delta_dot
         cc, sc = math.cos(chi), math.sin(chi)
         vdx, vdy = speed * cc, speed * sc
         vd_dot_x = speed_dot * cc - speed * chi_dot * sc
         vd_dot_y = speed_dot * sc + speed * chi_dot * cc
-        ax = vd_dot_x + self.k_v * (vdx - px_dot)
-        ay = vd_dot_y + self.k_v * (vdy - py_dot)
+        k_v = self.k_v
+        ax = vd_dot_x + k_v * (vdx - px_dot)
+        ay = vd_dot_y + k_v * (vdy - py_dot)
         # body accelerations realising a_d (r_dot does not change u_dot, v_dot), the force
         udot = ct * ax + st * ay + r * v
         vdot = -st * ax + ct * ay - r * u
@@ -209,39 +251,42 @@ class LawVectoring(PerStepLaw):
         px_ddot = ax + (along * ex - Fx) / mass
         py_ddot = ay + (along * ey - Fy) / mass
         # rates of the errors with that acceleration, then chi_d_ddot
-        if nu > 1e-9 and not errors.at_end:
+        if nu > 1e-9 and not at_end:
             nu_dot = (px_dot * px_ddot + py_dot * py_ddot) / nu
             course_rate = (px_dot * py_ddot - py_dot * px_ddot) / (nu * nu)
-            psi_dot = course_rate - errors.kappa * errors.s_dot
-            s_ddot = target_acceleration(nu, nu_dot, errors.psi, psi_dot, errors.s1_dot,
-                                         self.target.k_s)
-            _, y1_ddot = error_accelerations(
-                nu, nu_dot, errors.psi, psi_dot, errors.s1, errors.y1, errors.s1_dot, y1_dot,
-                errors.kappa, errors.dkappa, errors.s_dot, s_ddot)
+            psi_dot = course_rate - kappa * s_dot
+            cos_psi, sin_psi = math.cos(psi), math.sin(psi)
+            # frenet.target_acceleration, then frenet.error_accelerations (its y1_ddot)
+            s_ddot = nu_dot * cos_psi - nu * sin_psi * psi_dot + self.target.k_s * s1_dot
+            kappa_dot = dkappa * s_dot
+            y1_ddot = (nu_dot * sin_psi + nu * cos_psi * psi_dot
+                       - (kappa_dot * s_dot + kappa * s_ddot) * s1 - kappa * s_dot * s1_dot)
         else:
             s_ddot, y1_ddot = 0.0, 0.0
-        _, _, delta_ddot = self.approach.rates(errors.y1, y1_dot, y1_ddot)
-        chi_ddot = errors.dkappa * errors.s_dot ** 2 + errors.kappa * s_ddot + delta_ddot
+        if plain_approach:
+            delta_ddot = gain * (y1_ddot - 2.0 * k_delta * tanh * y1_dot * y1_dot)
+        else:
+            _, _, delta_ddot = approach.rates(y1, y1_dot, y1_ddot)
+        chi_ddot = dkappa * s_dot ** 2 + kappa * s_ddot + delta_ddot
         # derivatives of v_d (second derivative of U and third of chi_d neglected)
         vdd_x = -speed * (chi_ddot * sc + chi_dot * chi_dot * cc) - 2 * speed_dot * chi_dot * sc
         vdd_y = speed * (chi_ddot * cc - chi_dot * chi_dot * sc) + 2 * speed_dot * chi_dot * cc
         vddd_x = speed * (-3.0 * chi_dot * chi_ddot * cc + chi_dot ** 3 * sc)
         vddd_y = speed * (-3.0 * chi_dot * chi_ddot * sc - chi_dot ** 3 * cc)
-        jerk_x = vdd_x + self.k_v * (vd_dot_x - px_ddot)
-        jerk_y = vdd_y + self.k_v * (vd_dot_y - py_ddot)
-        snap_x = vddd_x + self.k_v * (vdd_x - jerk_x)
-        snap_y = vddd_y + self.k_v * (vdd_y - jerk_y)
-        return {"chi_d": chi, "chi_d_dot": chi_dot, "chi_d_ddot": chi_ddot,
-                "a_x": ax, "a_y": ay, "F_x": Fx, "F_y": Fy,
-                "F_dot_x": mass * jerk_x + damping * px_ddot,
-                "F_dot_y": mass * jerk_y + damping * py_ddot,
-                "F_ddot_x": mass * snap_x + damping * jerk_x,
-                "F_ddot_y": mass * snap_y + damping * jerk_y,
-                "nu_dot_u": udot, "nu_dot_v": vdot, "delta": delta, "delta_dot": delta_dot,
-                "e_v": math.hypot(px_dot - vdx, py_dot - vdy)}
+        jerk_x = vdd_x + k_v * (vd_dot_x - px_ddot)
+        jerk_y = vdd_y + k_v * (vd_dot_y - py_ddot)
+        snap_x = vddd_x + k_v * (vdd_x - jerk_x)
+        snap_y = vddd_y + k_v * (vdd_y - jerk_y)
+        return (chi, chi_dot, chi_ddot, ax, ay, Fx, Fy,
+                mass * jerk_x + damping * px_ddot, mass * jerk_y + damping * py_ddot,
+                mass * snap_x + damping * jerk_x, mass * snap_y + damping * jerk_y,
+                udot, vdot, delta, delta_dot, math.hypot(px_dot - vdx, py_dot - vdy))
 
     def _damping(self, state: NDArray[np.float64]) -> float:
         """Mean planar drag slope [N s/m] at ``state`` (from the bias Jacobian when known)."""
+        if self._jacobian_rows:
+            rows = self.dynamics.bias_jacobian_rows(state)
+            return 0.5 * (rows[0][0] + rows[1][1])
         jacobian = getattr(self.dynamics, "bias_jacobian", None)
         if jacobian is None:
             return 0.0
@@ -272,42 +317,52 @@ class LawVectoring(PerStepLaw):
         errors = self.target._errors(x, y, theta, u, v, s)
         full = np.array(values, dtype=float)
         bias = bias_values(self.dynamics, self._bias_terms, values, full)
-        wanted = self._wanted(t, values, full, errors, bias)
-        Fx, Fy = wanted["F_x"], wanted["F_y"]
+        (_, _, _, _, _, Fx, Fy, Fdx, Fdy, Fddx, Fddy, nu_dot_u, nu_dot_v, delta, delta_dot,
+         e_v) = self._wanted_terms(t, values, full, errors, bias)
         force2 = Fx * Fx + Fy * Fy
         force = math.sqrt(force2)
         if force > self.min_force:
             theta_d = math.atan2(Fy, Fx) - self.alpha
-            Fdx, Fdy = wanted["F_dot_x"], wanted["F_dot_y"]
             cross = Fx * Fdy - Fy * Fdx
             theta_d_dot = cross / force2
-            theta_d_ddot = ((Fx * wanted["F_ddot_y"] - Fy * wanted["F_ddot_x"]) / force2
+            theta_d_ddot = ((Fx * Fddy - Fy * Fddx) / force2
                             - 2.0 * (Fx * Fdx + Fy * Fdy) * cross / (force2 * force2))
-            heading_error = wrap_angle(theta_d - theta)
+            heading_error = _PI - (_PI - (theta_d - theta)) % _TWO_PI  # wrap_angle
             aligned = True
         else:  # no usable direction: keep the heading, damp the turn rate
             theta_d, theta_d_dot, theta_d_ddot, heading_error, aligned = \
                 theta, 0.0, 0.0, 0.0, False
         r_dot = theta_d_ddot + self.k1 * (theta_d_dot - r) + self.k0 * heading_error
         c, s_a = self._ca, self._sa
-        axial = c * wanted["nu_dot_u"] + s_a * wanted["nu_dot_v"]
+        axial = c * nu_dot_u + s_a * nu_dot_v
         w_thrust, w_heading = self._row_weights
-        tasks: list[Task] = []
-        if A is not None:
-            row = self._lateral.row(A)
-            if row is not None:
-                tasks.append(self._lateral.task(row, bias, w_thrust))
-        _check_finite("thrust", axial)
-        _check_finite("heading", r_dot)
-        tasks.append(Task._unchecked("thrust", self._axis_row, np.array([axial]), 1, w_thrust))
-        tasks.append(Task._unchecked("heading", _YAW_ROW, np.array([r_dot]), 1, w_heading))
-        finished = errors.at_end and self.target.end == "stop"
+        row = None if A is None else self._lateral.row(A)
+        lateral = None if row is None else self._lateral.task(row, bias, w_thrust)
+        if not (math.isfinite(axial) and math.isfinite(r_dot)):
+            _check_finite("thrust", axial)
+            _check_finite("heading", r_dot)
+        thrust_target = _empty(1)
+        thrust_target[0] = axial
+        thrust = _new(Task)
+        thrust.__dict__.update(name="thrust", S=self._axis_row, target=thrust_target,
+                               priority=1, weight=w_thrust)
+        heading_target = _empty(1)
+        heading_target[0] = r_dot
+        heading = _new(Task)
+        heading.__dict__.update(name="heading", S=_YAW_ROW, target=heading_target, priority=1,
+                                weight=w_heading)
+        if lateral is not None:
+            tasks: tuple[Task, ...] = (lateral, thrust, heading)
+        else:
+            tasks = (thrust, heading)
         info = {"theta_d": theta_d, "theta_d_dot": theta_d_dot, "heading_error": heading_error,
-                "F_d": force, "theta_d_ddot": theta_d_ddot, "delta": wanted["delta"],
-                "delta_dot": wanted["delta_dot"],
-                "e_v": wanted["e_v"], "aligned": aligned, "r_dot_d": r_dot,
+                "F_d": force, "theta_d_ddot": theta_d_ddot, "delta": delta,
+                "delta_dot": delta_dot, "e_v": e_v, "aligned": aligned, "r_dot_d": r_dot,
                 "axial_d": axial}
-        return TaskStack._unchecked(tuple(tasks), self.name, errors, finished, info)
+        stack = _new(TaskStack)
+        stack.__dict__.update(tasks=tasks, law=self.name, errors=errors,
+                              finished=errors.at_end and self.target.end == "stop", info=info)
+        return stack
 
     def __repr__(self) -> str:
         return (f"LawVectoring({self.target!r}, forward_axis={self.alpha:g}, "

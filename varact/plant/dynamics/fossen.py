@@ -214,6 +214,30 @@ class Fossen3DOF(Dynamics):
             jacobian = jacobian + coriolis_bias_jacobian(self._coriolis_M, nu)
         return jacobian
 
+    def bias_jacobian_rows(self, state: ArrayLike) -> Rows:
+        """:meth:`bias_jacobian` as three rows of floats: the same operations, the same bits.
+
+        The element-wise terms on floats, in the order of the array expressions; the two
+        momenta ``M[0] @ nu`` and ``M[1] @ nu`` of the Coriolis part stay the NumPy dot
+        products (a dot of three terms may round differently from its sum on floats).
+        """
+        nu = np.asarray(velocity_of(state), dtype=float)
+        u, v, r = nu.tolist()
+        tu, tv, tr = 2.0 * abs(u), 2.0 * abs(v), 2.0 * abs(r)
+        (l0, l1, l2), (q0, q1, q2) = self._linear_rows, self._quadratic_rows
+        d0 = (l0[0] + q0[0] * tu, l0[1] + q0[1] * tv, l0[2] + q0[2] * tr)
+        d1 = (l1[0] + q1[0] * tu, l1[1] + q1[1] * tv, l1[2] + q1[2] * tr)
+        d2 = (l2[0] + q2[0] * tu, l2[1] + q2[1] * tv, l2[2] + q2[2] * tr)
+        if not self.coriolis:
+            return (d0, d1, d2)
+        M = self._coriolis_M
+        p_x, p_y = float(M[0] @ nu), float(M[1] @ nu)
+        (m00, m01, m02), (m10, m11, m12), _ = self._coriolis_rows
+        return ((d0[0] + -r * m10, d0[1] + -r * m11, d0[2] + (-r * m12 - p_y)),
+                (d1[0] + r * m00, d1[1] + r * m01, d1[2] + (r * m02 + p_x)),
+                (d2[0] + (u * m10 - v * m00 + p_y), d2[1] + (u * m11 - v * m01 - p_x),
+                 d2[2] + (u * m12 - v * m02)))
+
     @classmethod
     def supply_vessel(cls, coriolis: bool = False) -> Fossen3DOF:
         """Fossen's offshore supply vessel (L = 76.2 m, m = 6.0e6 kg), low-speed model.
