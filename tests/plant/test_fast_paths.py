@@ -11,6 +11,7 @@ fast path sums left to right and NumPy's matrix product may sum otherwise).
 from __future__ import annotations
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -207,6 +208,7 @@ def test_float_bias_jacobian_rows_are_the_array_jacobian_bit_for_bit(name):
     # element-wise operations and the same two NumPy momenta give the same bits, zeros and
     # signed zeros included
     model = MODELS[name]
+    copied = pickle.loads(pickle.dumps(model))  # its momentum rows become arrays of their own
     rng = np.random.default_rng(6)
     states = list(_random_states(rng, 300))
     states += [np.array([1.0, 2.0, 0.3, 0.0, -0.0, 0.0]),
@@ -218,6 +220,7 @@ def test_float_bias_jacobian_rows_are_the_array_jacobian_bit_for_bit(name):
         got = np.array(model.bias_jacobian_rows(state))
         assert got.tobytes() == want.tobytes()
         assert np.array(model.bias_jacobian_rows(state[3:])).tobytes() == want.tobytes()
+        assert np.array(copied.bias_jacobian_rows(state)).tobytes() == want.tobytes()
 
 
 def test_a_model_that_overrides_the_jacobian_alone_is_called_through_it():

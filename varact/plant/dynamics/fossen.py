@@ -147,6 +147,7 @@ class Fossen3DOF(Dynamics):
         self._linear_rows = _rows(self.linear_damping)
         self._quadratic_rows = _rows(self.quadratic_damping)
         self._coriolis_rows = _rows(self._coriolis_M)
+        self._coriolis_momentum_rows = (self._coriolis_M[0], self._coriolis_M[1])
         self._rigid_rows = _rows(self.rigid_body_mass)
         self._coriolis_added_rows = _rows(self._coriolis_added_mass)
 
@@ -218,10 +219,11 @@ class Fossen3DOF(Dynamics):
         """:meth:`bias_jacobian` as three rows of floats: the same operations, the same bits.
 
         The element-wise terms on floats, in the order of the array expressions; the two
-        momenta ``M[0] @ nu`` and ``M[1] @ nu`` of the Coriolis part stay the NumPy dot
-        products (a dot of three terms may round differently from its sum on floats).
+        momenta ``M[0] @ nu`` and ``M[1] @ nu`` of the Coriolis part stay NumPy dot products
+        of the same rows and velocity (``ndarray.dot``, the same BLAS dot as ``@`` on two
+        vectors; a dot of three terms may round differently from its sum on floats).
         """
-        nu = np.asarray(velocity_of(state), dtype=float)
+        nu = velocity_of(state)  # a float array
         u, v, r = nu.tolist()
         tu, tv, tr = 2.0 * abs(u), 2.0 * abs(v), 2.0 * abs(r)
         (l0, l1, l2), (q0, q1, q2) = self._linear_rows, self._quadratic_rows
@@ -230,8 +232,8 @@ class Fossen3DOF(Dynamics):
         d2 = (l2[0] + q2[0] * tu, l2[1] + q2[1] * tv, l2[2] + q2[2] * tr)
         if not self.coriolis:
             return (d0, d1, d2)
-        M = self._coriolis_M
-        p_x, p_y = float(M[0] @ nu), float(M[1] @ nu)
+        row_x, row_y = self._coriolis_momentum_rows
+        p_x, p_y = float(row_x.dot(nu)), float(row_y.dot(nu))
         (m00, m01, m02), (m10, m11, m12), _ = self._coriolis_rows
         return ((d0[0] + -r * m10, d0[1] + -r * m11, d0[2] + (-r * m12 - p_y)),
                 (d1[0] + r * m00, d1[1] + r * m01, d1[2] + (r * m02 + p_x)),
