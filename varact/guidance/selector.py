@@ -68,6 +68,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from varact._validation import as_finite_array, as_finite_float, check_positive
 from varact.errors import ValidationError
+from varact.guidance._svd import reduced_svd, singular_values
 from varact.guidance.frenet import wrap_angle
 
 __all__ = ["LawDecision", "LawSelector", "SwitchEvent", "actuation_measures", "forward_axis",
@@ -151,7 +152,7 @@ def _spread(rows: NDArray[np.float64], index: int) -> float:
     """sigma_index / sigma_1 of ``rows`` (0 when it has fewer singular values or is zero)."""
     if rows.shape[1] <= index:
         return 0.0
-    values = np.linalg.svd(rows, compute_uv=False)
+    values = singular_values(rows)
     if values[0] <= 0.0 or values.size <= index:
         return 0.0
     return float(values[index] / values[0])
@@ -184,7 +185,7 @@ def _forward_axis(matrix: NDArray[np.float64], low: NDArray[np.float64] | None,
     """
     forces = matrix[:2]
     if left is None:
-        left, _, _ = np.linalg.svd(forces, full_matrices=False)
+        left, _, _ = reduced_svd(forces)
     e = left[:, 0]
     push = e @ forces
     if low is not None and high is not None:
@@ -248,7 +249,7 @@ def _measures(matrix: NDArray[np.float64], scale: float) -> dict[str, float]:
     scaled[2] /= scale
     forces = matrix[:2]
     if forces.shape[1] > 1:
-        left, values, _ = np.linalg.svd(forces, full_matrices=False)
+        left, values, _ = reduced_svd(forces)
         force_spread = 0.0 if values[0] <= 0.0 else float(values[1] / values[0])
     else:
         left, force_spread = None, 0.0
@@ -256,7 +257,10 @@ def _measures(matrix: NDArray[np.float64], scale: float) -> dict[str, float]:
     if np.abs(forces).max() > 0.0:
         alpha = _forward_axis(matrix, None, None, None, left)
         along = math.cos(alpha) * matrix[0] + math.sin(alpha) * matrix[1]
-        turn = _spread(np.vstack([along, scaled[2]]), 1)
+        rows = np.empty((2, matrix.shape[1]))  # np.vstack([along, scaled[2]])
+        rows[0] = along
+        rows[1] = scaled[2]
+        turn = _spread(rows, 1)
     else:
         turn = 0.0
     return {"force_spread": force_spread, "rank3_spread": rank3, "turn_spread": turn}
