@@ -6,7 +6,7 @@ The laws' per-step path writes out, for the default objects, what the general pa
 ``Arc._local`` (a circle), and the float twin ``bias_jacobian_rows`` of ``bias_jacobian``. Each
 is compared here with the general path (a subclass or a model that takes it) on recorded and
 random states: the same operations in the same order must give the same bits. The follower's
-law-C plan (law C alone while its decision holds) is compared with the full evaluation and
+plan (law C alone while its decision holds) is compared with the full evaluation and
 checked to be dropped when what it rests on changes.
 """
 
@@ -215,7 +215,7 @@ def test_the_law_c_plan_gives_the_full_evaluation_and_its_mode_and_events():
         _same(stack, expected)
         assert planned.mode == full.mode == "C+orientation"
         planned.s = full.s = planned.s + 0.01
-    assert planned._plain_c is planned.decision  # the plan ran
+    assert planned._plan is planned.decision  # the plan ran
     assert [event.new for event in planned.events] == [event.new for event in full.events]
 
 
@@ -229,25 +229,25 @@ def test_the_law_c_plan_is_dropped_when_what_it_rests_on_changes():
 
     step(0.0)
     step(0.01)
-    assert follower._plain_c is follower.decision and follower.mode == "C+orientation"
+    assert follower._plan is follower.decision and follower.mode == "C+orientation"
     follower.law_c.orientation = None  # the mode follows the law's orientation target
     assert step(0.02).names == ("speed", "course") and follower.mode == "C"
     follower.law_c.orientation = FixedHeading(0.1)
     step(0.03)
     assert follower.mode == "C+orientation"
     follower.safe_stop(0.04, state, A, "a test")  # the held heading is set, the plan dropped
-    assert follower._plain_c is None
+    assert follower._plan is None
     step(0.05)
     assert follower._hold_heading is None
     lost = vehicle.geometry * np.array([1.0, 0.0, 1.0])  # a new decision
     step(0.06, lost)
-    assert follower._plain_c is not follower.decision or follower.decision.law == "C"
+    assert follower._plan is not None and follower._plan is follower.decision
     other = follower.law_c.__class__(follower.target, orientation=FixedHeading(-0.2))
     follower.law_c = other  # another law-C object: evaluated, not the old plan
     stack = step(0.07)
     assert stack.info["theta_d"] == -0.2
     follower.reset(state)
-    assert follower._plain_c is None
+    assert follower._plan is None
 
 
 def test_a_blended_decision_gets_no_law_c_plan():
@@ -263,7 +263,7 @@ def test_a_blended_decision_gets_no_law_c_plan():
     if follower.decision.law == "C":
         lam = follower.authority(follower.decision.measures)
         if 1e-3 < lam < 0.999:
-            assert follower._plain_c is None  # unified could be switched on: no plan
+            assert follower._plan is None  # unified could be switched on: no plan
             follower.unified = True
             stack = follower._step_tasks(0.01, state, state.tolist(), A, vehicle.lower,
                                          vehicle.upper)
@@ -278,3 +278,50 @@ def test_open_paths_are_not_affected():
     assert stack.errors.at_end and stack.finished
     rov = LawVectoring(target, vectored_rov().dynamics)
     assert rov._tasks(0.0, state, 10.0, None).finished
+
+
+@pytest.mark.parametrize("case,mode", [(TWIN, "C'"), (ROV, "vectoring")], ids=["C'", "vectoring"])
+def test_the_turning_plans_give_the_full_evaluation(case, mode):
+    vehicle, states = _states(case, steps=120)
+    make, path, options, d, _ = case
+    A = vehicle.geometry * d
+    A.setflags(write=False)
+    planned = PathFollower(path, vehicle.dynamics, **options)
+    full = PathFollower(path, vehicle.dynamics, **options)
+    planned.reset(states[0][0])
+    full.reset(states[0][0])
+    for k, (state, s) in enumerate(states):
+        planned.s = full.s = s
+        stack = planned._step_tasks(0.01 * k, state, state.tolist(), A, vehicle.lower,
+                                    vehicle.upper, True)
+        decision = full._decide(0.0, A, vehicle.lower, vehicle.upper)
+        _same(stack, full._evaluate(0.01 * k, state, state.tolist(), A, vehicle.lower,
+                                    vehicle.upper, decision))
+        assert planned.mode == full.mode == mode
+    assert planned._plan is planned.decision and planned._plan_mode == mode
+
+
+def test_a_c_prime_plan_falls_back_to_vectoring_at_a_state_and_comes_back():
+    vehicle, states = _states(TWIN, steps=60)
+    A = vehicle.geometry.copy()
+    follower = PathFollower(TWIN[1], vehicle.dynamics)
+    follower.reset(states[0][0])
+
+    def step(k):
+        state, s = states[k]
+        follower.s = s
+        return follower._step_tasks(0.01 * k, state, state.tolist(), A, vehicle.lower,
+                                    vehicle.upper)
+
+    assert step(0).law == "C'" and step(1).law == "C'" and follower._plan_mode == "C'"
+    prime = follower._prime
+    tolerance = prime.factor_tolerance
+    prime.factor_tolerance = 1e9  # C' fails at every state: vectoring, step by step
+    assert step(2).law == "vectoring" and follower.mode == "vectoring"
+    assert step(3).law == "vectoring"
+    prime.factor_tolerance = tolerance
+    assert step(4).law == "C'" and follower.mode == "C'"
+    assert [event.new for event in follower.events] == ["C'", "vectoring", "C'"]
+    follower.law = "vectoring"  # the law setting is part of the plan
+    stack = step(5)
+    assert stack.law == "vectoring" and follower.mode == "vectoring"

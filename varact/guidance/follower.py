@@ -182,7 +182,7 @@ class PathFollower:
         self.unified = self._no_preferential_direction() if unified == "auto" else unified
         self.lateral_authority: float | None = None
         self._hold_heading: float | None = None
-        self._forget_plain_c()
+        self._forget_plan()
 
     @property
     def mode(self) -> str | None:
@@ -230,32 +230,66 @@ class PathFollower:
         self.decision = None
         self._turning_of = None
         self._hold_heading = None
-        self._forget_plain_c()
+        self._forget_plan()
         return self.s
 
-    def _forget_plain_c(self) -> None:
-        """Drop the law-C plan of :meth:`_step_tasks` (see :meth:`_plan_plain_c`)."""
-        self._plain_c: LawDecision | None = None
-        self._plain_c_for: LawDecision | None = None
-        self._plain_c_law: LawC | None = None
-        self._plain_c_orientation: OrientationTarget | None = None
+    def _forget_plan(self) -> None:
+        """Drop the plan of :meth:`_step_tasks` (see :meth:`_set_plan`)."""
+        self._plan: LawDecision | None = None
+        self._plan_mode: str | None = None
+        self._plan_law: LawC | LawCPrime | LawVectoring | None = None
+        self._plan_law_setting: str | None = None
+        self._plan_orientation: OrientationTarget | None = None
+        self._plan_checked: LawDecision | None = None
+        self._plan_blends = False
 
-    def _plan_plain_c(self, decision: LawDecision, law_c: LawC) -> None:
-        """Let :meth:`_step_tasks` run law C alone while ``decision`` stays the decision.
+    def _set_plan(self, decision: LawDecision, mode: str,
+                  law: LawC | LawCPrime | LawVectoring) -> None:
+        """Let :meth:`_step_tasks` run ``law`` alone while ``decision`` stays the decision.
 
-        For a law-C decision whose lateral authority keeps it out of the unified blend
-        whatever ``unified`` and ``law`` are: :meth:`_evaluate` then always takes the law-C
-        branch, and after its first pass (the mode recorded, the held heading cleared) that
-        branch only calls ``law_c._tasks``. The plan holds while the decision, the law-C object
-        and its orientation target are the same objects; a new decision, :meth:`reset` and
-        :meth:`safe_stop` drop it.
+        For a decision whose lateral authority keeps it out of the unified blend whatever
+        ``unified`` and ``law`` are, :meth:`_evaluate` takes the same switched branch at every
+        step, and after its first pass (the mode recorded, the held heading cleared) that
+        branch only calls the law's ``_tasks``. The plan holds while the decision, the mode,
+        the law object (``law_c``, the C' or the vectoring law the follower keeps), the
+        ``law`` setting and, for law C, its orientation target are the same; a new decision,
+        :meth:`reset` and :meth:`safe_stop` drop it. A C' plan whose law fails at a state
+        (vectoring for that step) is taken again once C' succeeds.
         """
-        self._plain_c_for = decision
-        self._plain_c_law = law_c
-        self._plain_c_orientation = law_c.orientation
-        lam = self.authority(decision.measures)
-        blend = 1e-3 < lam < 0.999 and decision.measures.get("turn_spread", 0.0) > 1e-9
-        self._plain_c = None if blend else decision
+        if decision is not self._plan_checked:
+            self._plan_checked = decision
+            lam = self.authority(decision.measures)
+            self._plan_blends = 1e-3 < lam < 0.999 \
+                and decision.measures.get("turn_spread", 0.0) > 1e-9
+        if self._plan_blends:
+            self._plan = None
+            return
+        self._plan = decision
+        self._plan_mode = mode
+        self._plan_law = law
+        self._plan_law_setting = self.law
+        self._plan_orientation = law.orientation if isinstance(law, LawC) else None
+
+    def _run_plan(self, t: float, values: list[float], A: NDArray[np.float64],
+                  reuse: bool) -> TaskStack | None:
+        """The stack of the plan (:meth:`_set_plan`), or None when it does not hold."""
+        law = self._plan_law
+        mode = self._plan_mode
+        if mode == "C'":
+            if law is not self._prime or self.law != self._plan_law_setting:
+                return None
+            try:
+                return law._tasks(t, values, self.s, A)
+            except LawUnavailableError:  # the full evaluation takes vectoring at this state
+                return None
+        if mode == "vectoring":
+            if law is not self._vectoring or self.law != self._plan_law_setting:
+                return None
+            return law._tasks(t, values, self.s, A)
+        if law is not self.law_c or law.orientation is not self._plan_orientation:
+            return None
+        x, y, theta_m, u, v, r = values
+        return law._tasks(t, x, y, theta_m, u, v, r, self.s, self._plan.orientation, reuse)
 
     def _law_c_prime(self, forward_axis: float) -> LawCPrime | str:
         """The C' law for this axis, or the reason it is unavailable."""
@@ -286,7 +320,7 @@ class PathFollower:
 
     def safe_stop(self, t: float, state: ArrayLike, A: ArrayLike, reason: str) -> TaskStack:
         """The tasks of mode ``"none"``: slow down and hold the heading (module docstring)."""
-        self._forget_plain_c()
+        self._forget_plan()
         x, y, theta, u, v, r = (float(value) for value in np.asarray(state, dtype=float))
         if self._hold_heading is None:
             self._hold_heading = theta
@@ -389,12 +423,10 @@ class PathFollower:
         if decision is None or A is not self._decided_for:
             decision = self._decide(t, A, lower, upper)
             self._decided_for = A
-        elif decision is self._plain_c:  # law C again, nothing else to do (_plan_plain_c)
-            law_c = self.law_c
-            if law_c is self._plain_c_law and law_c.orientation is self._plain_c_orientation:
-                x, y, theta_m, u, v, r = values
-                return law_c._tasks(t, x, y, theta_m, u, v, r, self.s, decision.orientation,
-                                    reuse)
+        elif decision is self._plan and self._mode == self._plan_mode:  # (_set_plan)
+            stack = self._run_plan(t, values, A, reuse)
+            if stack is not None:
+                return stack
         return self._evaluate(t, state, values, A, lower, upper, decision, reuse)
 
     def _evaluate(self, t: float, state: ArrayLike, values: list[float] | None, A: ArrayLike,
@@ -425,9 +457,7 @@ class PathFollower:
                 else "C"
             if mode != self._mode:
                 self._record(t, mode, decision.reason)
-            if decision is not self._plain_c_for or law_c is not self._plain_c_law \
-                    or law_c.orientation is not self._plain_c_orientation:
-                self._plan_plain_c(decision, law_c)
+            self._set_plan(decision, mode, law_c)
             if values is None:
                 t = as_finite_float("t", t)
                 values = unpack_state(state)
@@ -448,16 +478,21 @@ class PathFollower:
                         why = str(error)
                     else:
                         self._record(t, "C'", decision.reason)
+                        self._set_plan(decision, "C'", law)
                         return stack
                 else:
                     why = law
                 reason = (f"{decision.reason}. Law C' is unavailable ({why}); the heading "
                           f"points the force axis where the path needs force instead (law "
                           f"vectoring)")
+                planned = isinstance(law, str)  # C' unavailable on this axis, not at a state
             else:
                 reason = decision.reason
+                planned = True
             vectoring = self._law_vectoring(decision.forward_axis)
             self._record(t, "vectoring", reason)
+            if planned:
+                self._set_plan(decision, "vectoring", vectoring)
             return vectoring._tasks(t, values, self.s, A)
         self._record(t, "none", decision.reason)
         return self.safe_stop(t, state, A, decision.reason)
