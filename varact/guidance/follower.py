@@ -270,9 +270,12 @@ class PathFollower:
         self._plan_law_setting = self.law
         self._plan_orientation = law.orientation if isinstance(law, LawC) else None
 
-    def _run_plan(self, t: float, values: list[float], A: NDArray[np.float64],
-                  reuse: bool) -> TaskStack | None:
-        """The stack of the plan (:meth:`_set_plan`), or None when it does not hold."""
+    def _run_plan(self, t: float, values: list[float], A: NDArray[np.float64]
+                  ) -> TaskStack | None:
+        """The stack of a C' or vectoring plan (:meth:`_set_plan`), or None if it does not hold.
+
+        A law-C plan runs in :meth:`_step_tasks` itself.
+        """
         law = self._plan_law
         mode = self._plan_mode
         if mode == "C'":
@@ -286,10 +289,7 @@ class PathFollower:
             if law is not self._vectoring or self.law != self._plan_law_setting:
                 return None
             return law._tasks(t, values, self.s, A)
-        if law is not self.law_c or law.orientation is not self._plan_orientation:
-            return None
-        x, y, theta_m, u, v, r = values
-        return law._tasks(t, x, y, theta_m, u, v, r, self.s, self._plan.orientation, reuse)
+        return None  # a law-C plan whose law object or orientation target changed
 
     def _law_c_prime(self, forward_axis: float) -> LawCPrime | str:
         """The C' law for this axis, or the reason it is unavailable."""
@@ -424,7 +424,12 @@ class PathFollower:
             decision = self._decide(t, A, lower, upper)
             self._decided_for = A
         elif decision is self._plan and self._mode == self._plan_mode:  # (_set_plan)
-            stack = self._run_plan(t, values, A, reuse)
+            law = self._plan_law
+            if law is self.law_c and law.orientation is self._plan_orientation:  # law C
+                x, y, theta_m, u, v, r = values
+                return law._tasks(t, x, y, theta_m, u, v, r, self.s, decision.orientation,
+                                  reuse)
+            stack = self._run_plan(t, values, A)
             if stack is not None:
                 return stack
         return self._evaluate(t, state, values, A, lower, upper, decision, reuse)
