@@ -453,7 +453,7 @@ class PathFollower:
                 if values is None:
                     t = as_finite_float("t", t)
                     values = unpack_state(state)
-                return self._unified_tasks(t, values, A, lower, upper, decision)
+                return self._unified_tasks(t, values, A, lower, upper, decision, lam)
             # at the ends the unified law is exactly one of the laws: the switched path below
         if decision.law == "C":
             self._hold_heading = None
@@ -542,10 +542,14 @@ class PathFollower:
 
     def _unified_tasks(self, t: float, values: tuple[float, ...] | list[float], A: ArrayLike,
                        lower: ArrayLike | None, upper: ArrayLike | None,
-                       decision: LawDecision) -> TaskStack:
-        """The blended stack (module docstring) from a checked time and state (floats)."""
+                       decision: LawDecision, lam: float | None = None) -> TaskStack:
+        """The blended stack (module docstring) from a checked time and state (floats).
+
+        ``lam``: the decision's lateral authority when the caller has it (:meth:`authority`).
+        """
         matrix = np.asarray(A, dtype=float)
-        lam = self.authority(decision.measures)
+        if lam is None:
+            lam = self.authority(decision.measures)
         self.lateral_authority = lam
         c_factor, turn_factor = lam * lam, (1.0 - lam) ** 2
         tasks: list[Task] = []
