@@ -258,7 +258,8 @@ class PathFollower:
         """
         if decision is not self._plan_checked:
             self._plan_checked = decision
-            lam = self.authority(decision.measures)
+            lam = self._authority if decision is self._authority_of \
+                else self.authority(decision.measures)
             self._plan_blends = 1e-3 < lam < 0.999 \
                 and decision.measures.get("turn_spread", 0.0) > 1e-9
         if self._plan_blends:
