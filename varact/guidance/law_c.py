@@ -123,7 +123,8 @@ class LawC(PerStepLaw):
                                   weights)
         self.weights = tuple(check_positive(f"weights[{i}]", w) for i, w in enumerate(weights))
         #: the stacks :meth:`_tasks` refills in place (``reuse=True``), by number of tasks
-        #: (stack, its S rows flat, the speed, course and orientation (or None) task fields)
+        #: (stack, a memoryview of its S rows flat, the speed, course and orientation (or None)
+        #: task fields)
         self._reused: dict[int, tuple[Any, ...]] = {}
 
     def tasks(self, t: float, state: ArrayLike, s: float, orientation: bool = True) -> TaskStack:
@@ -305,8 +306,10 @@ class LawC(PerStepLaw):
                               (("speed", 1), ("course", 1), ("orientation", 2))[:count]))
             stack = TaskStack._unchecked(tasks, self.name, errors, False, info)
             fields = [task.__dict__ for task in tasks]
-            parts = self._reused[count] = (stack, rows.reshape(-1), fields[0], fields[1],
-                                           fields[2] if count == 3 else None)
+            # the S rows written through a memoryview of their flat buffer (the same doubles
+            # as item assignment on the array, for less per-item overhead)
+            parts = self._reused[count] = (stack, memoryview(rows.reshape(-1)), fields[0],
+                                           fields[1], fields[2] if count == 3 else None)
         stack, flat, speed, course, orientation = parts
         flat[0] = cb
         flat[1] = sb
