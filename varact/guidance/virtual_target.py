@@ -130,8 +130,9 @@ class VirtualTarget:
         if not math.isfinite(s):
             raise ValidationError("s", "a finite arc length [m]", s)
         path = self.path
+        closed = path.closed
         point_s, x_path, y_path, theta_c, kappa, dkappa = (
-            path._closed_values(s) if path.closed else path.evaluate(s))
+            path._closed_values(s) if closed else path.evaluate(s))
         # frenet_errors
         dx = x - x_path
         dy = y - y_path
@@ -146,7 +147,7 @@ class VirtualTarget:
         cos_psi = math.cos(psi)
         s_dot = nu * cos_psi + self.k_s * s1  # target_rate
         at_end = False
-        if not path.closed:
+        if not closed:
             length = path.length
             if (point_s >= length and s_dot > 0.0) or (point_s <= 0.0 and s_dot < 0.0):
                 s_dot = 0.0
