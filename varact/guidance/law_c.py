@@ -27,7 +27,7 @@ import math
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from varact._validation import as_finite_float, check_nonnegative, check_positive
 from varact.errors import GuidanceError, ValidationError
@@ -42,7 +42,7 @@ from varact.guidance.orientation import (
 )
 from varact.guidance.speed import SpeedReference, as_speed_reference
 from varact.guidance.tasks import Task, TaskStack
-from varact.guidance.virtual_target import PathErrors, VirtualTarget
+from varact.guidance.virtual_target import VirtualTarget
 
 __all__ = ["LawC"]
 
@@ -239,11 +239,10 @@ class LawC(PerStepLaw):
         targets[1] = course_target
         cb = math.cos(beta)
         sb = math.sin(beta)
-        if reuse:
+        if reuse:  # refill this law's own stack, tasks and S rows
             parts = self._reused.get(targets.size)
             if parts is None:
-                return self._refill(targets, cb, sb, errors, at_end, info)
-            # _refill, written out (the stack of this number of tasks exists)
+                parts = self._reused_parts(targets.size)
             stack, flat, speed_fields, course_fields, orientation_fields = parts
             flat[0] = cb
             flat[1] = sb
@@ -286,48 +285,25 @@ class LawC(PerStepLaw):
         state["_reused"] = {}  # its task rows are views of one array: rebuilt at next use
         return state
 
-    def _refill(self, targets: NDArray[np.float64], cb: float, sb: float, errors: PathErrors,
-                at_end: bool, info: dict[str, float]) -> TaskStack:
-        """The reused stack of :meth:`_tasks` (``reuse=True``), refilled for this step.
+    def _reused_parts(self, count: int) -> tuple[Any, ...]:
+        """The stack that :meth:`_tasks` refills (``reuse=True``) for ``count`` tasks, made once.
 
-        :meth:`_tasks` refills an existing stack itself (the same steps, written out); this
-        builds it the first time for its number of tasks, then refills it.
+        Its tasks' S rows are views of one array (the yaw row constant), so that a caller may
+        take them as one (m, 3) array (varact.control.workspace); :meth:`_tasks` writes them
+        through a memoryview of that array's buffer (the same doubles as item assignment, for
+        less per-item overhead) and sets every other field at every step.
         """
-        count = targets.size
-        parts = self._reused.get(count)
-        if parts is None:
-            # the S rows of all tasks stacked in one array (the yaw row constant), so that a
-            # caller may take them as one (m, 3) array (varact.control.workspace)
-            rows = np.zeros((count, 3))
-            if count == 3:
-                rows[2] = _YAW_ROW[0]
-            tasks = tuple(Task._unchecked(name, rows[i:i + 1], targets[i:i + 1], priority, 1.0)
-                          for i, (name, priority) in enumerate(
-                              (("speed", 1), ("course", 1), ("orientation", 2))[:count]))
-            stack = TaskStack._unchecked(tasks, self.name, errors, False, info)
-            fields = [task.__dict__ for task in tasks]
-            # the S rows written through a memoryview of their flat buffer (the same doubles
-            # as item assignment on the array, for less per-item overhead)
-            parts = self._reused[count] = (stack, memoryview(rows.reshape(-1)), fields[0],
-                                           fields[1], fields[2] if count == 3 else None)
-        stack, flat, speed, course, orientation = parts
-        flat[0] = cb
-        flat[1] = sb
-        flat[3] = -sb
-        flat[4] = cb
-        weights = self.weights
-        speed["target"] = targets[0:1]
-        speed["weight"] = weights[0]
-        course["target"] = targets[1:2]
-        course["weight"] = weights[1]
-        if orientation is not None:
-            orientation["target"] = targets[2:3]
-            orientation["weight"] = weights[2]
-        record = stack.__dict__
-        record["errors"] = errors
-        record["finished"] = at_end and self.target.end == "stop"
-        record["info"] = info
-        return stack
+        rows = np.zeros((count, 3))
+        if count == 3:
+            rows[2] = _YAW_ROW[0]
+        tasks = tuple(Task._unchecked(name, rows[i:i + 1], rows[i, :1], priority, 1.0)
+                      for i, (name, priority) in enumerate(
+                          (("speed", 1), ("course", 1), ("orientation", 2))[:count]))
+        stack = TaskStack._unchecked(tasks, self.name, None, False, {})
+        fields = [task.__dict__ for task in tasks]
+        parts = self._reused[count] = (stack, memoryview(rows.reshape(-1)), fields[0],
+                                       fields[1], fields[2] if count == 3 else None)
+        return parts
 
     def __repr__(self) -> str:
         return (f"LawC({self.target!r}, speed={self.speed!r}, k_nu={self.k_nu:g}, "
