@@ -182,6 +182,7 @@ class PathFollower:
         self.unified = self._no_preferential_direction() if unified == "auto" else unified
         self.lateral_authority: float | None = None
         self._hold_heading: float | None = None
+        self._forget_plan()
 
     @property
     def mode(self) -> str | None:
@@ -229,7 +230,67 @@ class PathFollower:
         self.decision = None
         self._turning_of = None
         self._hold_heading = None
+        self._forget_plan()
         return self.s
+
+    def _forget_plan(self) -> None:
+        """Drop the plan of :meth:`_step_tasks` (see :meth:`_set_plan`)."""
+        self._plan: LawDecision | None = None
+        self._plan_mode: str | None = None
+        self._plan_law: LawC | LawCPrime | LawVectoring | None = None
+        self._plan_law_setting: str | None = None
+        self._plan_orientation: OrientationTarget | None = None
+        self._plan_checked: LawDecision | None = None
+        self._plan_blends = False
+
+    def _set_plan(self, decision: LawDecision, mode: str,
+                  law: LawC | LawCPrime | LawVectoring) -> None:
+        """Let :meth:`_step_tasks` run ``law`` alone while ``decision`` stays the decision.
+
+        For a decision whose lateral authority keeps it out of the unified blend whatever
+        ``unified`` and ``law`` are, :meth:`_evaluate` takes the same switched branch at every
+        step, and after its first pass (the mode recorded, the held heading cleared) that
+        branch only calls the law's ``_tasks``. The plan holds while the decision, the mode,
+        the law object (``law_c``, the C' or the vectoring law the follower keeps), the
+        ``law`` setting and, for law C, its orientation target are the same; a new decision,
+        :meth:`reset` and :meth:`safe_stop` drop it. A C' plan whose law fails at a state
+        (vectoring for that step) is taken again once C' succeeds.
+        """
+        if decision is not self._plan_checked:
+            self._plan_checked = decision
+            lam = self._authority if decision is self._authority_of \
+                else self.authority(decision.measures)
+            self._plan_blends = 1e-3 < lam < 0.999 \
+                and decision.measures.get("turn_spread", 0.0) > 1e-9
+        if self._plan_blends:
+            self._plan = None
+            return
+        self._plan = decision
+        self._plan_mode = mode
+        self._plan_law = law
+        self._plan_law_setting = self.law
+        self._plan_orientation = law.orientation if isinstance(law, LawC) else None
+
+    def _run_plan(self, t: float, values: list[float], A: NDArray[np.float64]
+                  ) -> TaskStack | None:
+        """The stack of a C' or vectoring plan (:meth:`_set_plan`), or None if it does not hold.
+
+        A law-C plan runs in :meth:`_step_tasks` itself.
+        """
+        law = self._plan_law
+        mode = self._plan_mode
+        if mode == "C'":
+            if law is not self._prime or self.law != self._plan_law_setting:
+                return None
+            try:
+                return law._tasks(t, values, self.s, A)
+            except LawUnavailableError:  # the full evaluation takes vectoring at this state
+                return None
+        if mode == "vectoring":
+            if law is not self._vectoring or self.law != self._plan_law_setting:
+                return None
+            return law._tasks(t, values, self.s, A)
+        return None  # a law-C plan whose law object or orientation target changed
 
     def _law_c_prime(self, forward_axis: float) -> LawCPrime | str:
         """The C' law for this axis, or the reason it is unavailable."""
@@ -260,6 +321,7 @@ class PathFollower:
 
     def safe_stop(self, t: float, state: ArrayLike, A: ArrayLike, reason: str) -> TaskStack:
         """The tasks of mode ``"none"``: slow down and hold the heading (module docstring)."""
+        self._forget_plan()
         x, y, theta, u, v, r = (float(value) for value in np.asarray(state, dtype=float))
         if self._hold_heading is None:
             self._hold_heading = theta
@@ -362,6 +424,15 @@ class PathFollower:
         if decision is None or A is not self._decided_for:
             decision = self._decide(t, A, lower, upper)
             self._decided_for = A
+        elif decision is self._plan and self._mode == self._plan_mode:  # (_set_plan)
+            law = self._plan_law
+            if law is self.law_c and law.orientation is self._plan_orientation:  # law C
+                x, y, theta_m, u, v, r = values
+                return law._tasks(t, x, y, theta_m, u, v, r, self.s, decision.orientation,
+                                  reuse)
+            stack = self._run_plan(t, values, A)
+            if stack is not None:
+                return stack
         return self._evaluate(t, state, values, A, lower, upper, decision, reuse)
 
     def _evaluate(self, t: float, state: ArrayLike, values: list[float] | None, A: ArrayLike,
@@ -383,7 +454,7 @@ class PathFollower:
                 if values is None:
                     t = as_finite_float("t", t)
                     values = unpack_state(state)
-                return self._unified_tasks(t, values, A, lower, upper, decision)
+                return self._unified_tasks(t, values, A, lower, upper, decision, lam)
             # at the ends the unified law is exactly one of the laws: the switched path below
         if decision.law == "C":
             self._hold_heading = None
@@ -392,6 +463,7 @@ class PathFollower:
                 else "C"
             if mode != self._mode:
                 self._record(t, mode, decision.reason)
+            self._set_plan(decision, mode, law_c)
             if values is None:
                 t = as_finite_float("t", t)
                 values = unpack_state(state)
@@ -412,16 +484,21 @@ class PathFollower:
                         why = str(error)
                     else:
                         self._record(t, "C'", decision.reason)
+                        self._set_plan(decision, "C'", law)
                         return stack
                 else:
                     why = law
                 reason = (f"{decision.reason}. Law C' is unavailable ({why}); the heading "
                           f"points the force axis where the path needs force instead (law "
                           f"vectoring)")
+                planned = isinstance(law, str)  # C' unavailable on this axis, not at a state
             else:
                 reason = decision.reason
+                planned = True
             vectoring = self._law_vectoring(decision.forward_axis)
             self._record(t, "vectoring", reason)
+            if planned:
+                self._set_plan(decision, "vectoring", vectoring)
             return vectoring._tasks(t, values, self.s, A)
         self._record(t, "none", decision.reason)
         return self.safe_stop(t, state, A, decision.reason)
@@ -466,10 +543,14 @@ class PathFollower:
 
     def _unified_tasks(self, t: float, values: tuple[float, ...] | list[float], A: ArrayLike,
                        lower: ArrayLike | None, upper: ArrayLike | None,
-                       decision: LawDecision) -> TaskStack:
-        """The blended stack (module docstring) from a checked time and state (floats)."""
+                       decision: LawDecision, lam: float | None = None) -> TaskStack:
+        """The blended stack (module docstring) from a checked time and state (floats).
+
+        ``lam``: the decision's lateral authority when the caller has it (:meth:`authority`).
+        """
         matrix = np.asarray(A, dtype=float)
-        lam = self.authority(decision.measures)
+        if lam is None:
+            lam = self.authority(decision.measures)
         self.lateral_authority = lam
         c_factor, turn_factor = lam * lam, (1.0 - lam) ** 2
         tasks: list[Task] = []

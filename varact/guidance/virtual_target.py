@@ -25,6 +25,10 @@ __all__ = ["END_BEHAVIOURS", "PathErrors", "VirtualTarget"]
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
 
+#: builds a named tuple from a tuple of its fields (what its generated ``__new__`` does, without
+#: the keyword handling): the per-step path's :class:`PathErrors`
+_new_tuple = tuple.__new__
+
 #: what happens when the target reaches the end of an open path
 END_BEHAVIOURS = ("stop", "hold", "error")
 
@@ -126,8 +130,9 @@ class VirtualTarget:
         if not math.isfinite(s):
             raise ValidationError("s", "a finite arc length [m]", s)
         path = self.path
+        closed = path.closed
         point_s, x_path, y_path, theta_c, kappa, dkappa = (
-            path._closed_values(s) if path.closed else path.evaluate(s))
+            path._closed_values(s) if closed else path.evaluate(s))
         # frenet_errors
         dx = x - x_path
         dy = y - y_path
@@ -142,7 +147,7 @@ class VirtualTarget:
         cos_psi = math.cos(psi)
         s_dot = nu * cos_psi + self.k_s * s1  # target_rate
         at_end = False
-        if not path.closed:
+        if not closed:
             length = path.length
             if (point_s >= length and s_dot > 0.0) or (point_s <= 0.0 and s_dot < 0.0):
                 s_dot = 0.0
@@ -150,8 +155,8 @@ class VirtualTarget:
         # error_rates (eq. 8)
         s1_dot = nu * cos_psi - s_dot * (1.0 - kappa * y1)
         y1_dot = nu * math.sin(psi) - kappa * s_dot * s1
-        return PathErrors(point_s, x_path, y_path, theta_c, kappa, dkappa, s1, y1, nu, beta,
-                          psi, s_dot, s1_dot, y1_dot, at_end)
+        return _new_tuple(PathErrors, (point_s, x_path, y_path, theta_c, kappa, dkappa, s1, y1,
+                                       nu, beta, psi, s_dot, s1_dot, y1_dot, at_end))
 
     def rate(self, state: ArrayLike, s: float) -> float:
         """Return the target speed ``s_dot`` [m/s] (clamped at the ends of an open path)."""

@@ -147,6 +147,7 @@ class Fossen3DOF(Dynamics):
         self._linear_rows = _rows(self.linear_damping)
         self._quadratic_rows = _rows(self.quadratic_damping)
         self._coriolis_rows = _rows(self._coriolis_M)
+        self._coriolis_momentum_rows = (self._coriolis_M[0], self._coriolis_M[1])
         self._rigid_rows = _rows(self.rigid_body_mass)
         self._coriolis_added_rows = _rows(self._coriolis_added_mass)
 
@@ -213,6 +214,31 @@ class Fossen3DOF(Dynamics):
         if self.coriolis:
             jacobian = jacobian + coriolis_bias_jacobian(self._coriolis_M, nu)
         return jacobian
+
+    def bias_jacobian_rows(self, state: ArrayLike) -> Rows:
+        """:meth:`bias_jacobian` as three rows of floats: the same operations, the same bits.
+
+        The element-wise terms on floats, in the order of the array expressions; the two
+        momenta ``M[0] @ nu`` and ``M[1] @ nu`` of the Coriolis part stay NumPy dot products
+        of the same rows and velocity (``ndarray.dot``, the same BLAS dot as ``@`` on two
+        vectors; a dot of three terms may round differently from its sum on floats).
+        """
+        nu = velocity_of(state)  # a float array
+        u, v, r = nu.tolist()
+        tu, tv, tr = 2.0 * abs(u), 2.0 * abs(v), 2.0 * abs(r)
+        (l0, l1, l2), (q0, q1, q2) = self._linear_rows, self._quadratic_rows
+        d0 = (l0[0] + q0[0] * tu, l0[1] + q0[1] * tv, l0[2] + q0[2] * tr)
+        d1 = (l1[0] + q1[0] * tu, l1[1] + q1[1] * tv, l1[2] + q1[2] * tr)
+        d2 = (l2[0] + q2[0] * tu, l2[1] + q2[1] * tv, l2[2] + q2[2] * tr)
+        if not self.coriolis:
+            return (d0, d1, d2)
+        row_x, row_y = self._coriolis_momentum_rows
+        p_x, p_y = float(row_x.dot(nu)), float(row_y.dot(nu))
+        (m00, m01, m02), (m10, m11, m12), _ = self._coriolis_rows
+        return ((d0[0] + -r * m10, d0[1] + -r * m11, d0[2] + (-r * m12 - p_y)),
+                (d1[0] + r * m00, d1[1] + r * m01, d1[2] + (r * m02 + p_x)),
+                (d2[0] + (u * m10 - v * m00 + p_y), d2[1] + (u * m11 - v * m01 - p_x),
+                 d2[2] + (u * m12 - v * m02)))
 
     @classmethod
     def supply_vessel(cls, coriolis: bool = False) -> Fossen3DOF:
