@@ -287,20 +287,19 @@ class DaqpBackend:
         ``x`` None unless ``status`` is ``"optimal"``. The model keeps references to the
         arrays until the next call: they must not change before it returns.
         """
-        ny = H.shape[0]
-        nc = C.shape[0]
-        key = (ny, nc)
+        nc = len(C)  # len: the row count without a shape tuple
+        key = (len(H), nc)
         model = self._models.get(key)
         if model is None:
             model = self._daqp.Model()
-            model.setup(H, h, C, bu, bl, np.zeros(ny + nc, dtype=np.int32))
+            model.setup(H, h, C, bu, bl, np.zeros(key[0] + nc, dtype=np.int32))
             model.settings = self._settings
             self._models[key] = model
         elif self.warm_start:
             # daqp 0.11 cannot update a zero-row A: pass A only when there are rows
             if model.update(H, h, C if nc else None, bu, bl) < 0:
                 return self._reset(key, H, h, C, bu, bl)
-        elif model.update(H, h, C if nc else None, bu, bl, np.zeros(ny + nc, np.int32)) < 0:
+        elif model.update(H, h, C if nc else None, bu, bl, np.zeros(key[0] + nc, np.int32)) < 0:
             return self._reset(key, H, h, C, bu, bl)
         x, _fval, exitflag, info = model.solve()
         if exitflag == -1:

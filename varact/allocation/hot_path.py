@@ -44,8 +44,13 @@ Array = NDArray[np.float64]
 #: Above this many checked values the point is checked with numpy rather than in Python.
 _PYTHON_CHECK = 32
 
-_add, _divide, _dot, _multiply = np.add, np.divide, np.dot, np.multiply
+_add, _divide, _multiply = np.add, np.divide, np.multiply
+#: ``np.dot`` without its ``__array_function__`` dispatch (the same C function: the same BLAS
+#: calls; every operand here is an ndarray)
+_dot = getattr(np.dot, "_implementation", np.dot)
 _maximum, _minimum, _subtract = np.maximum, np.minimum, np.subtract
+_array, _negative, _tolist = np.array, np.negative, np.ndarray.tolist
+_OPTIMAL = Status.OPTIMAL
 
 
 def _uniform(plan: Any, weights: Array) -> bool:
@@ -67,8 +72,9 @@ class WeightedPlan:
         The allocator's level ratio and relative effort.
     """
 
-    __slots__ = ("Gw", "GwT", "H", "curvature", "diag", "effort_diag", "g", "no_rows", "ones",
-                 "rho", "rho_top", "scale", "top", "uniform", "weights", "whole_top")
+    __slots__ = ("Gw", "GwT", "H", "K", "curvature", "diag", "effort_diag", "g", "no_rows",
+                 "ones", "rho", "rho_top", "scalar", "scale", "scale_list", "scale_x", "top",
+                 "uniform", "weights", "whole_top")
 
     def __init__(self, problem: AllocationProblem, gamma: float, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -86,9 +92,10 @@ class WeightedPlan:
         # Gs is part of the structure)
         Gs = problem.Gs
         self.Gw = np.empty_like(Gs)
-        self.H = np.empty((nx, nx))
+        #: H (first rows) and the linear term (last row) in one buffer, scaled by one product
+        self.K = np.empty((nx + 1, nx))
+        self.H, self.g = self.K[:nx], self.K[nx]
         self.diag = self.H.reshape(-1)[:: nx + 1]
-        self.g = np.empty(nx)
         self.curvature = np.empty(nx)
         self.effort_diag = np.empty(nx)
         self.no_rows = np.zeros((0, nx))
@@ -96,6 +103,11 @@ class WeightedPlan:
         self.uniform = False
         self.ones = [1.0] * nx
         self.GwT = self.Gw.T
+        #: a 0-d buffer for the scalar operand of an in-place product (see allocate_weighted)
+        self.scalar = np.empty(())
+        #: the last read-only force scales seen (every force free) and their values
+        self.scale_x: Array | None = None
+        self.scale_list: list[float] = []
 
 
 class BandedPlan:
@@ -266,9 +278,13 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     :meth:`~varact.allocation.constrained.BackendAllocator._allocate_hot`). The caller has
     checked that the problem has no dead zone and no L1 effort, that some force is free, and
     that the allocator's backend is exact.
+
+    What :func:`_effort_scale`, :func:`_finish`, :func:`_checked_forces` and :func:`_result`
+    do is written out here for the common case (every force free): the same floating-point
+    operations, fewer Python calls. The scalars of the in-place products go in as the plan's
+    0-d arrays (a Python float costs a conversion per call; the products are the same).
     """
     started = perf_counter()
-    Gs = problem.Gs
     structure = problem.structure
     last = allocator._last_plan
     if last[0] is structure or last[0] == structure:  # the last structure (tuples: no hash)
@@ -279,23 +295,37 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
             plan = allocator._plans[structure] = WeightedPlan(
             problem, allocator.gamma, allocator.effort)
         allocator._last_plan = (structure, plan)
-    mu = allocator.effort * _effort_scale(problem, plan, plan.rho_top)
-    Gw, H, g, diag = plan.Gw, plan.H, plan.g, plan.diag
+    # the effort curvature (effort_scale, written out)
+    squares = problem._squares
+    curvature = plan.curvature
+    _dot(plan.rho_top, squares if plan.whole_top else squares[plan.top], curvature)
+    values = curvature.tolist()
+    largest = max(values)
+    if largest > 0:  # max(min(values), EFFORT_FLOOR * largest), written out
+        smallest = min(values)
+        floor = EFFORT_FLOOR * largest
+        mu = allocator.effort * (floor if floor > smallest else smallest)
+    else:
+        mu = allocator.effort * problem.h_ref
+    Gs = problem.Gs
+    H, g, diag, scalar, Gw = plan.H, plan.g, plan.diag, plan.scalar, plan.Gw
     _multiply(Gs, plan.rho, Gw)
     _dot(Gs.T, Gw, H)
     e_x = problem.e_x
+    scalar[()] = mu
     if e_x is plan.weights and plan.uniform or _uniform(plan, e_x):  # mu * 1.0 is mu
-        _add(diag, mu, diag)
+        _add(diag, scalar, diag)
     else:
-        _multiply(e_x, mu, plan.effort_diag)
-        _add(diag, plan.effort_diag, diag)
+        effort_diag = plan.effort_diag
+        _multiply(e_x, scalar, effort_diag)
+        _add(diag, effort_diag, diag)
     _dot(plan.GwT, problem.ts, g)
     if problem.has_preferred:
         g += mu * (e_x * problem.xp)
     top = problem.h_ref * plan.scale
-    inv = 1.0 / top if top > 0 else 1.0
-    _multiply(H, inv, H)
-    _multiply(g, -inv, g)
+    scalar[()] = 1.0 / top if top > 0 else 1.0
+    _multiply(plan.K, scalar, plan.K)  # H * inv and g * inv in one product,
+    _negative(g, g)  # and -(g * inv) is g * -inv
     lo, hi = problem.lo_x, problem.hi_x
     solving = perf_counter()
     backend = allocator.backend
@@ -304,8 +334,52 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
         x, status, iterations = stacked(H, g, plan.no_rows, hi, lo)
     else:
         x, status, iterations = _solve(backend, H, g, plan.no_rows, hi, lo, H.shape[0])
-    answer = _finish(allocator, problem, x, status, lo, hi, plan.no_rows, started, solving)
-    return answer if type(answer) is AllocationResult else (backend, x, status, iterations)
+    if x is None or status != "optimal":
+        return backend, x, status, iterations
+    n = problem.n
+    if len(x) != n or n > _PYTHON_CHECK:  # some force lost, or many: the general finish
+        answer = _finish(allocator, problem, x, status, lo, hi, plan.no_rows, started, solving)
+        return answer if type(answer) is AllocationResult else (backend, x, status, iterations)
+    # the bound test, x * scale_x and the guard's clip (_checked_forces, written out)
+    s = problem.scale_x
+    if s is plan.scale_x:
+        scales = plan.scale_list
+    else:
+        scales = _tolist(s)
+        if not s.flags.writeable:  # the limits' own scales (read-only): remember them
+            plan.scale_x, plan.scale_list = s, scales
+    tol = FEASIBILITY_TOL
+    total = 0.0
+    clipped = None
+    rows = _tolist(x), _tolist(lo), _tolist(hi), scales, _tolist(problem.lo), _tolist(problem.hi)
+    # every list has n values (x one per free force, and all n are free): zip need not check
+    for value, low_x, high_x, scale, low, high in zip(*rows):  # noqa: B905
+        # NaN fails every comparison; an infinite value passes only an infinite bound, and
+        # then makes the forces non-finite (refused below)
+        if not low_x - tol <= value <= high_x + tol:
+            return backend, x, status, iterations
+        force = value * scale
+        if force < low:  # lo <= hi: max(min(...)) written out
+            force = low
+            clipped = True
+        elif force > high:
+            force = high
+            clipped = True
+        total += force
+    if total - total != 0.0:  # not finite (or overflow)
+        return backend, x, status, iterations
+    if clipped:  # the loop's values as a new array
+        x = _checked_forces(x, lo, hi, problem)
+    else:  # the loop's products x * scale_x, into x (the backend's own new array)
+        _multiply(x, s, x)
+    # the result (_result, written out)
+    notes = problem.notes
+    if notes:
+        notes = tuple(dict.fromkeys(notes))
+    allocator.stats["calls"] += 1
+    return AllocationResult(x, problem, _OPTIMAL, allocator.name, allocator.solver_name,
+                            solving - started, perf_counter() - solving, (), None, notes,
+                            {"solves": 1})
 
 
 def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
