@@ -368,16 +368,14 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
         total += force
     if total - total != 0.0:  # not finite (or overflow)
         return backend, x, status, iterations
-    if clipped:  # the loop's values as a new array
-        x = _checked_forces(x, lo, hi, problem)
-    else:  # the loop's products x * scale_x, into x (the backend's own new array)
-        _multiply(x, s, x)
+    # the loop's values as a new array: its products x * scale_x, or where it clipped, its list
+    forces = _checked_forces(x, lo, hi, problem) if clipped else _multiply(x, s)
     # the result (_result, written out)
     notes = problem.notes
     if notes:
         notes = tuple(dict.fromkeys(notes))
     allocator.stats["calls"] += 1
-    return AllocationResult(x, problem, _OPTIMAL, allocator.name, allocator.solver_name,
+    return AllocationResult(forces, problem, _OPTIMAL, allocator.name, allocator.solver_name,
                             solving - started, perf_counter() - solving, (), None, notes,
                             {"solves": 1})
 
