@@ -26,6 +26,7 @@ fallback).
 
 from __future__ import annotations
 
+from dataclasses import fields
 from time import perf_counter
 from typing import Any
 
@@ -51,6 +52,15 @@ _dot = getattr(np.dot, "_implementation", np.dot)
 _maximum, _minimum, _subtract = np.maximum, np.minimum, np.subtract
 _array, _negative, _tolist = np.array, np.negative, np.ndarray.tolist
 _OPTIMAL = Status.OPTIMAL
+_new = object.__new__
+
+#: The fields of :class:`AllocationResult` in their order, which the hot path of ``qp`` sets
+#: itself (the dataclass ``__init__`` without its call) while they are these and nothing runs
+#: after them (no ``__post_init__``); otherwise it calls the constructor.
+_RESULT_FIELDS = ("forces", "problem", "status", "allocator", "solver", "build_time",
+                  "solve_time", "infeasible_tasks", "fallback", "notes", "info")
+_SET_FIELDS = (tuple(f.name for f in fields(AllocationResult)) == _RESULT_FIELDS
+               and not hasattr(AllocationResult, "__post_init__"))
 
 
 def _uniform(plan: Any, weights: Array) -> bool:
@@ -73,8 +83,8 @@ class WeightedPlan:
     """
 
     __slots__ = ("Gw", "GwT", "H", "K", "curvature", "diag", "effort_diag", "g", "no_rows",
-                 "ones", "rho", "rho_top", "scalar", "scale", "scale_list", "scale_x", "top",
-                 "uniform", "weights", "whole_top")
+                 "ones", "rho", "rho_top", "scalar", "scale", "top", "uniform", "weights",
+                 "whole_top")
 
     def __init__(self, problem: AllocationProblem, gamma: float, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -105,9 +115,6 @@ class WeightedPlan:
         self.GwT = self.Gw.T
         #: a 0-d buffer for the scalar operand of an in-place product (see allocate_weighted)
         self.scalar = np.empty(())
-        #: the last read-only force scales seen (every force free) and their values
-        self.scale_x: Array | None = None
-        self.scale_list: list[float] = []
 
 
 class BandedPlan:
@@ -340,44 +347,53 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     if len(x) != n or n > _PYTHON_CHECK:  # some force lost, or many: the general finish
         answer = _finish(allocator, problem, x, status, lo, hi, plan.no_rows, started, solving)
         return answer if type(answer) is AllocationResult else (backend, x, status, iterations)
-    # the bound test, x * scale_x and the guard's clip (_checked_forces, written out)
-    s = problem.scale_x
-    if s is plan.scale_x:
-        scales = plan.scale_list
-    else:
-        scales = _tolist(s)
-        if not s.flags.writeable:  # the limits' own scales (read-only): remember them
-            plan.scale_x, plan.scale_list = s, scales
+    # the bound test, x * scale_x and the guard's clip (_checked_forces, written out): a
+    # value strictly inside its bounds passes the bound test, and its force needs no clip
+    # (lo_x is lo / scale_x rounded, the problem's own quotient, so that x > lo_x gives
+    # x * scale_x > lo exactly and its rounding >= lo; the same for hi); a value at or past a
+    # bound takes the test and the clip of _checked_forces
     tol = FEASIBILITY_TOL
-    total = 0.0
-    clipped = None
-    rows = _tolist(x), _tolist(lo), _tolist(hi), scales, _tolist(problem.lo), _tolist(problem.hi)
-    # every list has n values (x one per free force, and all n are free): zip need not check
-    for value, low_x, high_x, scale, low, high in zip(*rows):  # noqa: B905
+    inside = True
+    for value, low_x, high_x in zip(_tolist(x), _tolist(lo), _tolist(hi)):  # noqa: B905
+        if low_x < value < high_x:
+            continue
         # NaN fails every comparison; an infinite value passes only an infinite bound, and
         # then makes the forces non-finite (refused below)
         if not low_x - tol <= value <= high_x + tol:
             return backend, x, status, iterations
-        force = value * scale
-        if force < low:  # lo <= hi: max(min(...)) written out
-            force = low
-            clipped = True
-        elif force > high:
-            force = high
-            clipped = True
-        total += force
-    if total - total != 0.0:  # not finite (or overflow)
-        return backend, x, status, iterations
-    # the loop's values as a new array: its products x * scale_x, or where it clipped, its list
-    forces = _checked_forces(x, lo, hi, problem) if clipped else _multiply(x, s)
+        inside = False
+    if inside:
+        forces = _multiply(x, problem.scale_x)
+        total = sum(_tolist(forces))
+        if total - total != 0.0:  # not finite (an infinite bound, or overflow)
+            return backend, x, status, iterations
+    else:
+        forces = _checked_forces(x, lo, hi, problem)
+        if forces is None:
+            return backend, x, status, iterations
     # the result (_result, written out)
     notes = problem.notes
     if notes:
         notes = tuple(dict.fromkeys(notes))
     allocator.stats["calls"] += 1
-    return AllocationResult(forces, problem, _OPTIMAL, allocator.name, allocator.solver_name,
-                            solving - started, perf_counter() - solving, (), None, notes,
-                            {"solves": 1})
+    if not _SET_FIELDS:
+        return AllocationResult(forces, problem, _OPTIMAL, allocator.name,
+                                allocator.solver_name, solving - started,
+                                perf_counter() - solving, (), None, notes, {"solves": 1})
+    # what the dataclass __init__ does, in its order, without its call
+    result = _new(AllocationResult)
+    result.forces = forces
+    result.problem = problem
+    result.status = _OPTIMAL
+    result.allocator = allocator.name
+    result.solver = allocator.solver_name
+    result.build_time = solving - started
+    result.solve_time = perf_counter() - solving
+    result.infeasible_tasks = ()
+    result.fallback = None
+    result.notes = notes
+    result.info = {"solves": 1}
+    return result
 
 
 def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
