@@ -306,10 +306,16 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     squares = problem._squares
     curvature = plan.curvature
     _dot(plan.rho_top, squares if plan.whole_top else squares[plan.top], curvature)
-    values = curvature.tolist()
-    largest = max(values)
-    if largest > 0:  # max(min(values), EFFORT_FLOOR * largest), written out
+    values = _tolist(curvature)
+    total = sum(values)
+    if total == total:  # no NaN: the sorted list's ends are max and min (faster than the
+        values.sort()  # builtins for a few values; ties: the same values, the same bits)
+        largest = values[-1]
+        smallest = values[0]
+    else:
+        largest = max(values)
         smallest = min(values)
+    if largest > 0:  # max(min(values), EFFORT_FLOOR * largest), written out
         floor = EFFORT_FLOOR * largest
         mu = allocator.effort * (floor if floor > smallest else smallest)
     else:
