@@ -302,12 +302,12 @@ class DaqpBackend:
         elif model.update(H, h, C if nc else None, bu, bl, np.zeros(key[0] + nc, np.int32)) < 0:
             return self._reset(key, H, h, C, bu, bl)
         x, _fval, exitflag, info = model.solve()
+        if exitflag > 0:
+            return x, "optimal", info["iterations"]
         if exitflag == -1:
             return None, "infeasible", info["iterations"]
-        if exitflag <= 0:
-            # a stale active set can cycle: retry cold once
-            return self._reset(key, H, h, C, bu, bl)
-        return x, "optimal", info["iterations"]
+        # a stale active set can cycle: retry cold once
+        return self._reset(key, H, h, C, bu, bl)
 
     def _reset(self, key, H, h, C, bu, bl) -> tuple[Array | None, str, int]:
         model = self._daqp.Model()

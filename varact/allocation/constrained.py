@@ -419,7 +419,7 @@ class BackendAllocator(ConstrainedAllocator):
         exact backend; the subclass must not override what the hot path stands in for.
         """
         return (type(problem) is AllocationProblem and not problem.has_dead_zones
-                and not problem.has_linear_effort and problem.free.size > 0
+                and not problem.has_linear_effort and len(problem.free) > 0
                 and getattr(self.backend, "exact", False))
 
     def reset(self) -> None:

@@ -292,7 +292,9 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     0-d arrays (a Python float costs a conversion per call; the products are the same).
     """
     started = perf_counter()
-    structure = problem.structure
+    # the problem's arrays first, together (their first touches can overlap)
+    structure, Gs, squares, ts, lo, hi = (problem.structure, problem.Gs, problem._squares,
+                                          problem.ts, problem.lo_x, problem.hi_x)
     last = allocator._last_plan
     if last[0] is structure or last[0] == structure:  # the last structure (tuples: no hash)
         plan = last[1]
@@ -303,7 +305,6 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
             problem, allocator.gamma, allocator.effort)
         allocator._last_plan = (structure, plan)
     # the effort curvature (effort_scale, written out)
-    squares = problem._squares
     curvature = plan.curvature
     _dot(plan.rho_top, squares if plan.whole_top else squares[plan.top], curvature)
     values = _tolist(curvature)
@@ -320,7 +321,6 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
         mu = allocator.effort * (floor if floor > smallest else smallest)
     else:
         mu = allocator.effort * problem.h_ref
-    Gs = problem.Gs
     H, g, diag, scalar, Gw = plan.H, plan.g, plan.diag, plan.scalar, plan.Gw
     _multiply(Gs, plan.rho, Gw)
     _dot(Gs.T, Gw, H)
@@ -332,14 +332,13 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
         effort_diag = plan.effort_diag
         _multiply(e_x, scalar, effort_diag)
         _add(diag, effort_diag, diag)
-    _dot(plan.GwT, problem.ts, g)
+    _dot(plan.GwT, ts, g)
     if problem.has_preferred:
         g += mu * (e_x * problem.xp)
     top = problem.h_ref * plan.scale
     scalar[()] = 1.0 / top if top > 0 else 1.0
     _multiply(plan.K, scalar, plan.K)  # H * inv and g * inv in one product,
     _negative(g, g)  # and -(g * inv) is g * -inv
-    lo, hi = problem.lo_x, problem.hi_x
     solving = perf_counter()
     backend = allocator.backend
     stacked = getattr(backend, "solve_stacked", None)
