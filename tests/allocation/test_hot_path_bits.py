@@ -60,6 +60,53 @@ def test_hot_forces_are_the_general_forces_bit_for_bit(monkeypatch):
     assert counts["at_bound"] > 20 and taken - counts["at_bound"] > 100
 
 
+def test_hqp_hot_forces_are_the_general_forces_bit_for_bit(monkeypatch):
+    """hqp's optimistic QP: a point strictly inside its bounds skips the guard's clip."""
+    clips = {"count": 0}
+    real = hot_path._maximum
+
+    def counting(*args, **kwargs):
+        clips["count"] += 1
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(hot_path, "_maximum", counting)
+    rng = np.random.default_rng(27)
+    taken = 0
+    for _ in range(400):
+        problem = random_problem(rng, hqp_sized=True)
+        hot = al.get("hqp").allocate(problem)
+        general = Allocator.allocate(al.get("hqp"), problem)
+        np.testing.assert_array_equal(bits(hot.forces), bits(general.forces))
+        assert hot.status == general.status and hot.notes == general.notes
+        assert hot.info == general.info
+        if isinstance(hot_path.allocate_banded(al.get("hqp"), problem), AllocationResult):
+            taken += 1
+    # the hot path took many, and clipped only some of them (a point at a bound)
+    assert taken > 50 and 0 < clips["count"] < taken
+
+
+@pytest.mark.parametrize("name", ["qp", "hqp"])
+def test_forces_at_their_bounds_get_the_guards_clip(name):
+    """Every force at the top of its rate window: ``fl(hi_x * s)`` is often not ``hi``."""
+    rng = np.random.default_rng(28)
+    mattered = 0
+    for _ in range(150):
+        n = int(rng.integers(2, 6))
+        upper, lower = rng.uniform(1.0, 3.0, n), -rng.uniform(1.0, 3.0, n)
+        previous = rng.uniform(0.5 * lower, 0.5 * upper)
+        rates = rng.uniform(5.0, 60.0, n)
+        window_hi = np.minimum(upper, previous + rates * 0.02)
+        G = np.ones((1, n))  # one task: the sum of the forces, all at their window's top
+        problem = al.AllocationProblem([al.Task("sum", G, [window_hi.sum()], 1, 1.0)], lower,
+                                       upper, previous=previous, rate_limits=rates, dt=0.02)
+        hot = al.get(name).allocate(problem)
+        general = Allocator.allocate(al.get(name), problem)
+        np.testing.assert_array_equal(bits(hot.forces), bits(general.forces))
+        assert (hot.forces <= problem.hi).all() and (hot.forces >= problem.lo).all()
+        mattered += bool((problem.hi_x * problem.scale_x != problem.hi).any())
+    assert mattered > 30  # the clip changes the bits of many of these
+
+
 @pytest.mark.parametrize("warm", [True, False])
 def test_plans_follow_the_structure_along_a_mixed_sequence(warm):
     """One allocator, structures alternating: each problem gets its own structure's plan."""

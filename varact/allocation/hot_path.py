@@ -50,7 +50,9 @@ _add, _divide, _multiply = np.add, np.divide, np.multiply
 #: calls; every operand here is an ndarray)
 _dot = getattr(np.dot, "_implementation", np.dot)
 _maximum, _minimum, _subtract = np.maximum, np.minimum, np.subtract
-_array, _negative, _tolist = np.array, np.negative, np.ndarray.tolist
+_array, _negative, _sqrt, _tolist = np.array, np.negative, np.sqrt, np.ndarray.tolist
+#: ``np.copyto`` without its dispatch (as ``_dot``)
+_copyto = getattr(np.copyto, "_implementation", np.copyto)
 _OPTIMAL = Status.OPTIMAL
 _new = object.__new__
 
@@ -129,8 +131,8 @@ class BandedPlan:
     """
 
     __slots__ = ("C", "H", "bl", "bl_c", "bl_x", "bu", "bu_c", "bu_x", "curvature",
-                 "diag", "h", "norms", "norms_col", "ones", "scale", "top", "uniform", "w_top",
-                 "weights", "whole_top")
+                 "diag", "h", "norms", "norms_col", "ones", "scalar", "scale", "top", "uniform",
+                 "w_top", "weights", "whole_top")
 
     def __init__(self, problem: AllocationProblem, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -154,6 +156,8 @@ class BandedPlan:
         self.weights: Array | None = None  # the effort weights last seen, and whether all 1
         self.uniform = False
         self.ones = [1.0] * nx
+        #: a 0-d buffer for the scalar operand of an in-place operation (see allocate_weighted)
+        self.scalar = np.empty(())
 
 
 def _solve(backend: Any, H: Array, h: Array, C: Array, bu: Array, bl: Array, nx: int):
@@ -209,7 +213,7 @@ def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status:
         if forces is None:
             return allocator.backend, x, status, -1
         return _result(allocator, problem, forces, started, solving)
-    checked = False
+    checked = inside = False
     if nx + C.shape[0] <= _PYTHON_CHECK:
         # NaN fails every comparison; an infinite value passes only an infinite bound, and
         # then makes the forces non-finite (refused below)
@@ -217,11 +221,19 @@ def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status:
         if C.shape[0]:
             values += _dot(C, x).tolist()
         tol = FEASIBILITY_TOL
-        for value, low, high in zip(values, bl.tolist(), bu.tolist(), strict=True):
-            if not low - tol <= value <= high + tol:
-                break
+        lows, highs = bl.tolist(), bu.tolist()
+        inside = True  # every x strictly inside its bounds (see allocate_weighted)
+        for value, low, high in zip(values[:nx], lows, highs):  # noqa: B905 (x: nx values)
+            if not low < value < high:
+                inside = False
+                if not low - tol <= value <= high + tol:
+                    break
         else:
-            checked = True
+            for value, low, high in zip(values[nx:], lows[nx:], highs[nx:], strict=True):
+                if not low - tol <= value <= high + tol:
+                    break
+            else:
+                checked = True
     if not checked and violation(x, bl[:nx], bu[:nx], C, bl[nx:], bu[nx:]) > FEASIBILITY_TOL:
         return allocator.backend, x, status, -1
     if nx == problem.n:
@@ -232,8 +244,11 @@ def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status:
     total = sum(forces.tolist())
     if total - total != 0.0:  # not finite (or overflow): the general path refuses it
         return allocator.backend, x, status, -1
-    _maximum(forces, problem.lo, out=forces)
-    _minimum(forces, problem.hi, out=forces)
+    if not (inside and checked and nx == problem.n):
+        # the guard's clip; a point strictly inside bounds that are the problem's own
+        # quotients lo / scale_x (the first nx of bl, bu) needs none (see allocate_weighted)
+        _maximum(forces, problem.lo, out=forces)
+        _minimum(forces, problem.hi, out=forces)
     return _result(allocator, problem, forces, started, solving)
 
 
@@ -424,19 +439,19 @@ def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
             plan = allocator._plans[structure] = BandedPlan(problem, allocator.effort)
         allocator._last_plan = (structure, plan)
     norms = plan.norms
-    np.sqrt(problem._row_norms_squared, out=norms)
-    values = norms.tolist()
+    _sqrt(problem._row_norms_squared, norms)
+    values = _tolist(norms)
     largest = max(values)
     if not largest > 0 or min(values) <= 1e-12 * largest:
         return None  # a row that cannot be held: the general path decides
-    C, bu, bl, bu_c = plan.C, plan.bu, plan.bl, plan.bu_c
+    C, bu, bl, bu_c, scalar = plan.C, plan.bu, plan.bl, plan.bu_c, plan.scalar
     _divide(Gs, plan.norms_col, C)
-    band = allocator.band
+    scalar[()] = allocator.band
     _divide(problem.ts, norms, bu_c)
-    _subtract(bu_c, band, plan.bl_c)
-    _add(bu_c, band, bu_c)
-    np.copyto(plan.bu_x, problem.hi_x)
-    np.copyto(plan.bl_x, problem.lo_x)
+    _subtract(bu_c, scalar, plan.bl_c)
+    _add(bu_c, scalar, bu_c)
+    _copyto(plan.bu_x, problem.hi_x)
+    _copyto(plan.bl_x, problem.lo_x)
     mu = allocator.effort * _effort_scale(problem, plan, plan.w_top)
     top = problem.h_ref * plan.scale
     inv = 1.0 / top if top > 0 else 1.0
