@@ -15,7 +15,15 @@ operations in the same order (so the forces are the same to the last bit), but
 - checking the returned point with an absolute bound test, stricter than the general relative
   one (:data:`~varact.allocation.solution_check.FEASIBILITY_TOL` times ``1 + |bound|``); only a
   point that fails it gets the general check. A point outside its bounds is never clipped into
-  place: it goes to the general path, which rejects it and asks the second opinion.
+  place: it goes to the general path, which rejects it and asks the second opinion;
+- skipping the guard's clip where it cannot change a bit: for a point strictly inside its
+  scaled bounds (``lo_x < x < hi_x``, the problem's quotients ``lo / scale_x``), the forces
+  ``x * scale_x`` lie within ``[lo, hi]`` already (see :func:`allocate_weighted`);
+- with the Python overhead cut down for the small problems of a control loop: ``qp``'s path
+  written out in one function, no ``__array_function__`` dispatch, the scalar operands of the
+  in-place products in a 0-d buffer, the result's fields set directly. The floating-point
+  operations, the numpy/BLAS calls and their memory layouts are those of the general path
+  (:mod:`varact.allocation.fused` repeats them for the controller, bit for bit).
 
 Anything else goes to the general path with what the backend answered: the general path builds
 the same QP, takes that answer as the backend's (it does not solve it again, so the solver's
