@@ -15,7 +15,15 @@ operations in the same order (so the forces are the same to the last bit), but
 - checking the returned point with an absolute bound test, stricter than the general relative
   one (:data:`~varact.allocation.solution_check.FEASIBILITY_TOL` times ``1 + |bound|``); only a
   point that fails it gets the general check. A point outside its bounds is never clipped into
-  place: it goes to the general path, which rejects it and asks the second opinion.
+  place: it goes to the general path, which rejects it and asks the second opinion;
+- skipping the guard's clip where it cannot change a bit: for a point strictly inside its
+  scaled bounds (``lo_x < x < hi_x``, the problem's quotients ``lo / scale_x``), the forces
+  ``x * scale_x`` lie within ``[lo, hi]`` already (see :func:`allocate_weighted`);
+- with the Python overhead cut down for the small problems of a control loop: ``qp``'s path
+  written out in one function, no ``__array_function__`` dispatch, the scalar operands of the
+  in-place products in a 0-d buffer, the result's fields set directly. The floating-point
+  operations, the numpy/BLAS calls and their memory layouts are those of the general path
+  (:mod:`varact.allocation.fused` repeats them for the controller, bit for bit).
 
 Anything else goes to the general path with what the backend answered: the general path builds
 the same QP, takes that answer as the backend's (it does not solve it again, so the solver's
@@ -26,6 +34,7 @@ fallback).
 
 from __future__ import annotations
 
+from dataclasses import fields
 from time import perf_counter
 from typing import Any
 
@@ -44,8 +53,24 @@ Array = NDArray[np.float64]
 #: Above this many checked values the point is checked with numpy rather than in Python.
 _PYTHON_CHECK = 32
 
-_add, _divide, _dot, _multiply = np.add, np.divide, np.dot, np.multiply
+_add, _divide, _multiply = np.add, np.divide, np.multiply
+#: ``np.dot`` without its ``__array_function__`` dispatch (the same C function: the same BLAS
+#: calls; every operand here is an ndarray)
+_dot = getattr(np.dot, "_implementation", np.dot)
 _maximum, _minimum, _subtract = np.maximum, np.minimum, np.subtract
+_array, _negative, _sqrt, _tolist = np.array, np.negative, np.sqrt, np.ndarray.tolist
+#: ``np.copyto`` without its dispatch (as ``_dot``)
+_copyto = getattr(np.copyto, "_implementation", np.copyto)
+_OPTIMAL = Status.OPTIMAL
+_new = object.__new__
+
+#: The fields of :class:`AllocationResult` in their order, which the hot path of ``qp`` sets
+#: itself (the dataclass ``__init__`` without its call) while they are these and nothing runs
+#: after them (no ``__post_init__``); otherwise it calls the constructor.
+_RESULT_FIELDS = ("forces", "problem", "status", "allocator", "solver", "build_time",
+                  "solve_time", "infeasible_tasks", "fallback", "notes", "info")
+_SET_FIELDS = (tuple(f.name for f in fields(AllocationResult)) == _RESULT_FIELDS
+               and not hasattr(AllocationResult, "__post_init__"))
 
 
 def _uniform(plan: Any, weights: Array) -> bool:
@@ -67,8 +92,9 @@ class WeightedPlan:
         The allocator's level ratio and relative effort.
     """
 
-    __slots__ = ("Gw", "GwT", "H", "curvature", "diag", "effort_diag", "g", "no_rows", "ones",
-                 "rho", "rho_top", "scale", "top", "uniform", "weights", "whole_top")
+    __slots__ = ("Gw", "GwT", "H", "K", "curvature", "diag", "effort_diag", "g", "no_rows",
+                 "ones", "rho", "rho_top", "scalar", "scale", "top", "uniform", "weights",
+                 "whole_top")
 
     def __init__(self, problem: AllocationProblem, gamma: float, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -86,9 +112,10 @@ class WeightedPlan:
         # Gs is part of the structure)
         Gs = problem.Gs
         self.Gw = np.empty_like(Gs)
-        self.H = np.empty((nx, nx))
+        #: H (first rows) and the linear term (last row) in one buffer, scaled by one product
+        self.K = np.empty((nx + 1, nx))
+        self.H, self.g = self.K[:nx], self.K[nx]
         self.diag = self.H.reshape(-1)[:: nx + 1]
-        self.g = np.empty(nx)
         self.curvature = np.empty(nx)
         self.effort_diag = np.empty(nx)
         self.no_rows = np.zeros((0, nx))
@@ -96,6 +123,8 @@ class WeightedPlan:
         self.uniform = False
         self.ones = [1.0] * nx
         self.GwT = self.Gw.T
+        #: a 0-d buffer for the scalar operand of an in-place product (see allocate_weighted)
+        self.scalar = np.empty(())
 
 
 class BandedPlan:
@@ -110,8 +139,8 @@ class BandedPlan:
     """
 
     __slots__ = ("C", "H", "bl", "bl_c", "bl_x", "bu", "bu_c", "bu_x", "curvature",
-                 "diag", "h", "norms", "norms_col", "ones", "scale", "top", "uniform", "w_top",
-                 "weights", "whole_top")
+                 "diag", "h", "norms", "norms_col", "ones", "scalar", "scale", "top", "uniform",
+                 "w_top", "weights", "whole_top")
 
     def __init__(self, problem: AllocationProblem, effort: float) -> None:
         m, nx = problem.Gs.shape
@@ -135,6 +164,8 @@ class BandedPlan:
         self.weights: Array | None = None  # the effort weights last seen, and whether all 1
         self.uniform = False
         self.ones = [1.0] * nx
+        #: a 0-d buffer for the scalar operand of an in-place operation (see allocate_weighted)
+        self.scalar = np.empty(())
 
 
 def _solve(backend: Any, H: Array, h: Array, C: Array, bu: Array, bl: Array, nx: int):
@@ -190,7 +221,7 @@ def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status:
         if forces is None:
             return allocator.backend, x, status, -1
         return _result(allocator, problem, forces, started, solving)
-    checked = False
+    checked = inside = False
     if nx + C.shape[0] <= _PYTHON_CHECK:
         # NaN fails every comparison; an infinite value passes only an infinite bound, and
         # then makes the forces non-finite (refused below)
@@ -198,11 +229,19 @@ def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status:
         if C.shape[0]:
             values += _dot(C, x).tolist()
         tol = FEASIBILITY_TOL
-        for value, low, high in zip(values, bl.tolist(), bu.tolist(), strict=True):
-            if not low - tol <= value <= high + tol:
-                break
+        lows, highs = bl.tolist(), bu.tolist()
+        inside = True  # every x strictly inside its bounds (see allocate_weighted)
+        for value, low, high in zip(values[:nx], lows, highs):  # noqa: B905 (x: nx values)
+            if not low < value < high:
+                inside = False
+                if not low - tol <= value <= high + tol:
+                    break
         else:
-            checked = True
+            for value, low, high in zip(values[nx:], lows[nx:], highs[nx:], strict=True):
+                if not low - tol <= value <= high + tol:
+                    break
+            else:
+                checked = True
     if not checked and violation(x, bl[:nx], bu[:nx], C, bl[nx:], bu[nx:]) > FEASIBILITY_TOL:
         return allocator.backend, x, status, -1
     if nx == problem.n:
@@ -213,8 +252,11 @@ def _finish(allocator: Any, problem: AllocationProblem, x: Array | None, status:
     total = sum(forces.tolist())
     if total - total != 0.0:  # not finite (or overflow): the general path refuses it
         return allocator.backend, x, status, -1
-    _maximum(forces, problem.lo, out=forces)
-    _minimum(forces, problem.hi, out=forces)
+    if not (inside and checked and nx == problem.n):
+        # the guard's clip; a point strictly inside bounds that are the problem's own
+        # quotients lo / scale_x (the first nx of bl, bu) needs none (see allocate_weighted)
+        _maximum(forces, problem.lo, out=forces)
+        _minimum(forces, problem.hi, out=forces)
     return _result(allocator, problem, forces, started, solving)
 
 
@@ -266,10 +308,16 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     :meth:`~varact.allocation.constrained.BackendAllocator._allocate_hot`). The caller has
     checked that the problem has no dead zone and no L1 effort, that some force is free, and
     that the allocator's backend is exact.
+
+    What :func:`_effort_scale`, :func:`_finish`, :func:`_checked_forces` and :func:`_result`
+    do is written out here for the common case (every force free): the same floating-point
+    operations, fewer Python calls. The scalars of the in-place products go in as the plan's
+    0-d arrays (a Python float costs a conversion per call; the products are the same).
     """
     started = perf_counter()
-    Gs = problem.Gs
-    structure = problem.structure
+    # the problem's arrays first, together (their first touches can overlap)
+    structure, Gs, squares, ts, lo, hi = (problem.structure, problem.Gs, problem._squares,
+                                          problem.ts, problem.lo_x, problem.hi_x)
     last = allocator._last_plan
     if last[0] is structure or last[0] == structure:  # the last structure (tuples: no hash)
         plan = last[1]
@@ -279,24 +327,41 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
             plan = allocator._plans[structure] = WeightedPlan(
             problem, allocator.gamma, allocator.effort)
         allocator._last_plan = (structure, plan)
-    mu = allocator.effort * _effort_scale(problem, plan, plan.rho_top)
-    Gw, H, g, diag = plan.Gw, plan.H, plan.g, plan.diag
+    # the effort curvature (effort_scale, written out)
+    curvature = plan.curvature
+    _dot(plan.rho_top, squares if plan.whole_top else squares[plan.top], curvature)
+    values = _tolist(curvature)
+    total = sum(values)
+    if total == total:  # no NaN: the sorted list's ends are max and min (faster than the
+        values.sort()  # builtins for a few values; ties: the same values, the same bits)
+        largest = values[-1]
+        smallest = values[0]
+    else:
+        largest = max(values)
+        smallest = min(values)
+    if largest > 0:  # max(min(values), EFFORT_FLOOR * largest), written out
+        floor = EFFORT_FLOOR * largest
+        mu = allocator.effort * (floor if floor > smallest else smallest)
+    else:
+        mu = allocator.effort * problem.h_ref
+    H, g, diag, scalar, Gw = plan.H, plan.g, plan.diag, plan.scalar, plan.Gw
     _multiply(Gs, plan.rho, Gw)
     _dot(Gs.T, Gw, H)
     e_x = problem.e_x
+    scalar[()] = mu
     if e_x is plan.weights and plan.uniform or _uniform(plan, e_x):  # mu * 1.0 is mu
-        _add(diag, mu, diag)
+        _add(diag, scalar, diag)
     else:
-        _multiply(e_x, mu, plan.effort_diag)
-        _add(diag, plan.effort_diag, diag)
-    _dot(plan.GwT, problem.ts, g)
+        effort_diag = plan.effort_diag
+        _multiply(e_x, scalar, effort_diag)
+        _add(diag, effort_diag, diag)
+    _dot(plan.GwT, ts, g)
     if problem.has_preferred:
         g += mu * (e_x * problem.xp)
     top = problem.h_ref * plan.scale
-    inv = 1.0 / top if top > 0 else 1.0
-    _multiply(H, inv, H)
-    _multiply(g, -inv, g)
-    lo, hi = problem.lo_x, problem.hi_x
+    scalar[()] = 1.0 / top if top > 0 else 1.0
+    _multiply(plan.K, scalar, plan.K)  # H * inv and g * inv in one product,
+    _negative(g, g)  # and -(g * inv) is g * -inv
     solving = perf_counter()
     backend = allocator.backend
     stacked = getattr(backend, "solve_stacked", None)
@@ -304,8 +369,59 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
         x, status, iterations = stacked(H, g, plan.no_rows, hi, lo)
     else:
         x, status, iterations = _solve(backend, H, g, plan.no_rows, hi, lo, H.shape[0])
-    answer = _finish(allocator, problem, x, status, lo, hi, plan.no_rows, started, solving)
-    return answer if type(answer) is AllocationResult else (backend, x, status, iterations)
+    if x is None or status != "optimal":
+        return backend, x, status, iterations
+    n = problem.n
+    if len(x) != n or n > _PYTHON_CHECK:  # some force lost, or many: the general finish
+        answer = _finish(allocator, problem, x, status, lo, hi, plan.no_rows, started, solving)
+        return answer if type(answer) is AllocationResult else (backend, x, status, iterations)
+    # the bound test, x * scale_x and the guard's clip (_checked_forces, written out): a
+    # value strictly inside its bounds passes the bound test, and its force needs no clip
+    # (lo_x is lo / scale_x rounded, the problem's own quotient, so that x > lo_x gives
+    # x * scale_x > lo exactly and its rounding >= lo; the same for hi); a value at or past a
+    # bound takes the test and the clip of _checked_forces
+    tol = FEASIBILITY_TOL
+    inside = True
+    for value, low_x, high_x in zip(_tolist(x), _tolist(lo), _tolist(hi)):  # noqa: B905
+        if low_x < value < high_x:
+            continue
+        # NaN fails every comparison; an infinite value passes only an infinite bound, and
+        # then makes the forces non-finite (refused below)
+        if not low_x - tol <= value <= high_x + tol:
+            return backend, x, status, iterations
+        inside = False
+    if inside:
+        forces = _multiply(x, problem.scale_x)
+        total = sum(_tolist(forces))
+        if total - total != 0.0:  # not finite (an infinite bound, or overflow)
+            return backend, x, status, iterations
+    else:
+        forces = _checked_forces(x, lo, hi, problem)
+        if forces is None:
+            return backend, x, status, iterations
+    # the result (_result, written out)
+    notes = problem.notes
+    if notes:
+        notes = tuple(dict.fromkeys(notes))
+    allocator.stats["calls"] += 1
+    if not _SET_FIELDS:
+        return AllocationResult(forces, problem, _OPTIMAL, allocator.name,
+                                allocator.solver_name, solving - started,
+                                perf_counter() - solving, (), None, notes, {"solves": 1})
+    # what the dataclass __init__ does, in its order, without its call
+    result = _new(AllocationResult)
+    result.forces = forces
+    result.problem = problem
+    result.status = _OPTIMAL
+    result.allocator = allocator.name
+    result.solver = allocator.solver_name
+    result.build_time = solving - started
+    result.solve_time = perf_counter() - solving
+    result.infeasible_tasks = ()
+    result.fallback = None
+    result.notes = notes
+    result.info = {"solves": 1}
+    return result
 
 
 def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
@@ -331,19 +447,19 @@ def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
             plan = allocator._plans[structure] = BandedPlan(problem, allocator.effort)
         allocator._last_plan = (structure, plan)
     norms = plan.norms
-    np.sqrt(problem._row_norms_squared, out=norms)
-    values = norms.tolist()
+    _sqrt(problem._row_norms_squared, norms)
+    values = _tolist(norms)
     largest = max(values)
     if not largest > 0 or min(values) <= 1e-12 * largest:
         return None  # a row that cannot be held: the general path decides
-    C, bu, bl, bu_c = plan.C, plan.bu, plan.bl, plan.bu_c
+    C, bu, bl, bu_c, scalar = plan.C, plan.bu, plan.bl, plan.bu_c, plan.scalar
     _divide(Gs, plan.norms_col, C)
-    band = allocator.band
+    scalar[()] = allocator.band
     _divide(problem.ts, norms, bu_c)
-    _subtract(bu_c, band, plan.bl_c)
-    _add(bu_c, band, bu_c)
-    np.copyto(plan.bu_x, problem.hi_x)
-    np.copyto(plan.bl_x, problem.lo_x)
+    _subtract(bu_c, scalar, plan.bl_c)
+    _add(bu_c, scalar, bu_c)
+    _copyto(plan.bu_x, problem.hi_x)
+    _copyto(plan.bl_x, problem.lo_x)
     mu = allocator.effort * _effort_scale(problem, plan, plan.w_top)
     top = problem.h_ref * plan.scale
     inv = 1.0 / top if top > 0 else 1.0
