@@ -123,3 +123,20 @@ def test_a_builder_refuses_an_effort_cap_below_one_when_built():
 
     with pytest.raises(ValidationError, match="effort_cap"):
         ProblemBuilder(-np.ones(3), np.ones(3), M=np.eye(3), effort_cap=0.5)
+
+
+@pytest.mark.parametrize("linear", [0.0, 0.2])
+def test_the_builder_effort_arrays_are_those_of_efficiency_effort(linear):
+    """Whatever d (0, weak, 1), the builder's effort arrays equal efficiency_effort's, bit for bit
+    (without an L1 scale it hands the same two arrays for every d)."""
+    from varact.allocation import ProblemBuilder
+
+    builder = ProblemBuilder(-np.ones(3), np.ones(3), M=np.eye(3), effort="efficiency",
+                             effort_linear=linear)
+    rng = np.random.default_rng(3)
+    for d in (np.ones(3), np.array([0.0, 0.5, 1.0]), rng.uniform(0, 1, 3), np.full(3, 1e-300)):
+        weight, wasted = builder._effort(d)
+        want_weight, want_wasted = al.efficiency_effort(d, linear=linear)
+        assert weight.tobytes() == want_weight.tobytes()
+        assert wasted.tobytes() == want_wasted.tobytes()
+        assert not weight.flags.writeable and not wasted.flags.writeable

@@ -140,6 +140,10 @@ class ProblemBuilder:
                 raise ValidationError("effort_linear", "a value >= 0", self._linear_scale)
             self._weights: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
             self._weights_for: bytes | None = None
+            ones, zeros = np.ones(self.n), np.zeros(self.n)
+            ones.setflags(write=False)
+            zeros.setflags(write=False)
+            self._no_linear = (ones, zeros)
         else:
             weight = broadcast("effort_weight", 1.0 if self.effort == "uniform" else effort,
                                self.n)
@@ -157,6 +161,9 @@ class ProblemBuilder:
         if efficiency is None:
             raise ValidationError("efficiency", "the efficiencies d (n,)", None,
                                   "effort='efficiency' needs efficiency=...")
+        if self._linear_scale == 0.0:
+            # efficiency_effort's values whatever d: ones, and 0 times a finite factor >= 0
+            return self._no_linear
         key = efficiency.tobytes()
         if key != self._weights_for:
             # d is checked by the caller (build, or the controller), linear and cap here
