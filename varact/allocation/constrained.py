@@ -391,13 +391,9 @@ class BackendAllocator(ConstrainedAllocator):
             answer = kernel(self, problem)
         except Exception:  # noqa: BLE001 - the general path decides (and reports)
             answer = None
-        if isinstance(answer, AllocationResult):
+        if type(answer) is AllocationResult:  # the kernels build exactly this class
             return answer
-        self._presolved = answer
-        try:
-            return Allocator.allocate(self, problem)
-        finally:
-            self._presolved = None
+        return self._allocate_answered(problem, answer)
 
     def _allocate_answered(self, problem: AllocationProblem, answer: tuple[Any, ...]
                            ) -> AllocationResult:

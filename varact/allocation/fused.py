@@ -75,7 +75,8 @@ class FusedWeighted:
     __slots__ = ("G", "Gs", "GsT", "H", "K", "MinvA", "all_free", "allocator", "diag", "e_mu",
                  "fixed", "free", "free_list", "g", "hi", "hi_bound", "hi_x", "lo", "lo_bound",
                  "lo_x", "lost", "n", "norms", "nx", "plan", "row_weights", "neg_Minv", "s",
-                 "s_list", "scalar", "squares", "squares_top", "steps", "target", "term", "uniform")
+                 "s_list", "scalar", "squares", "squares_top", "steps", "target", "term", "uniform",
+                 "zones")
 
     def __init__(self, allocator: Any, problem: AllocationProblem, M_inv: Array,
                  M_inv_A: Array) -> None:
@@ -119,7 +120,8 @@ class FusedWeighted:
         #: per force: rate-limit step (N), lower and upper bound (N), force scale (N)
         self.steps = None if limits.step is None else tuple(zip(
             limits.step.tolist(), limits.lower.tolist(), limits.upper.tolist(),
-            problem.dead_zones.tolist(), strict=True))
+            problem.force_scale.tolist(), strict=True))
+        self.zones = problem.dead_zones.tolist()
         self.lo, self.hi = problem.lo.tolist(), problem.hi.tolist()
         self.lo_x, self.hi_x = problem.lo_x.tolist(), problem.hi_x.tolist()
         self.lo_bound, self.hi_bound = problem.lo_x.copy(), problem.hi_x.copy()
@@ -226,25 +228,10 @@ class FusedWeighted:
         if not self.all_free:
             return self._with_lost(previous)
         if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
-            lo, hi, lo_x, hi_x = [], [], [], []
-            for p, (step, low, high, _zone), s in zip(previous.tolist(), self.steps,
-                                                      self.s_list, strict=True):
-                a = p - step  # lower <= upper: clip(a, lower, upper) written out
-                if a < low:
-                    a = low
-                elif a > high:
-                    a = high
-                b = p + step
-                if b < low:
-                    b = low
-                elif b > high:
-                    b = high
-                if a == b:  # pinned: maybe a rate-limit conflict to report
-                    return None
-                lo.append(a)
-                hi.append(b)
-                lo_x.append(a / s)
-                hi_x.append(b / s)
+            window = _rate_window(previous.tolist(), self.steps)
+            if window is None:  # pinned: maybe a rate-limit conflict to report
+                return None
+            lo, hi, lo_x, hi_x = window
             lo_bound, hi_bound = np.array(lo_x), np.array(hi_x)  # DAQP keeps them until the
         else:  # next call: new arrays
             lo, hi, lo_x, hi_x = self.lo, self.hi, self.lo_x, self.hi_x
@@ -286,27 +273,16 @@ class FusedWeighted:
         fixed = self.fixed
         free, s_list = self.free_list, self.s_list
         if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
-            lo, hi = [], []
-            for p, (step, low, high, _zone) in zip(previous.tolist(), self.steps, strict=True):
-                a = p - step
-                if a < low:
-                    a = low
-                elif a > high:
-                    a = high
-                b = p + step
-                if b < low:
-                    b = low
-                elif b > high:
-                    b = high
-                if a == b:  # pinned: maybe a rate-limit conflict to report
-                    return None
-                lo.append(a)
-                hi.append(b)
-            lo_x = [lo[i] / s for i, s in zip(free, s_list, strict=True)]
-            hi_x = [hi[i] / s for i, s in zip(free, s_list, strict=True)]
+            window = _rate_window(previous.tolist(), self.steps)
+            if window is None:  # pinned: maybe a rate-limit conflict to report
+                return None
+            lo, hi, all_lo_x, all_hi_x = window
+            lo_x = [all_lo_x[i] for i in free]  # lo / force_scale: the free ones' lo / scale_x
+            hi_x = [all_hi_x[i] for i in free]
             fixed = fixed.copy()
+            zones = self.zones
             for i in self.lost:
-                fixed[i] = _nearest_to_zero(lo[i], hi[i], self.steps[i][3])
+                fixed[i] = _nearest_to_zero(lo[i], hi[i], zones[i])
             lo_bound, hi_bound = np.array(lo_x), np.array(hi_x)
         else:
             lo, hi, lo_x, hi_x = self.lo, self.hi, self.lo_x, self.hi_x
@@ -337,3 +313,34 @@ class FusedWeighted:
         residual += self.target  # G f - t
         allocator.stats["calls"] += 1
         return command, residual
+
+
+def _rate_window(previous: list[float], steps: tuple[tuple[float, float, float, float], ...]
+                 ) -> tuple[list[float], list[float], list[float], list[float]] | None:
+    """The effective bounds of the forces within their rate-limit window, or None if pinned.
+
+    ``steps`` holds per force its rate-limit step, lower and upper bound (N) and force scale
+    (N). Returns ``lo``, ``hi`` (``clip(previous -+ step, lower, upper)``, as
+    :meth:`AllocationProblem._refresh <varact.allocation.AllocationProblem._refresh>` computes
+    them) and ``lo / scale``, ``hi / scale``; None when some window is pinned (``lo == hi``:
+    a rate-limit conflict the general path may have to report).
+    """
+    lo, hi, lo_x, hi_x = [], [], [], []
+    for p, (step, low, high, scale) in zip(previous, steps, strict=True):
+        a = p - step  # lower <= upper: clip(a, lower, upper) written out
+        if a < low:
+            a = low
+        elif a > high:
+            a = high
+        b = p + step
+        if b < low:
+            b = low
+        elif b > high:
+            b = high
+        if a == b:
+            return None
+        lo.append(a)
+        hi.append(b)
+        lo_x.append(a / scale)
+        hi_x.append(b / scale)
+    return lo, hi, lo_x, hi_x

@@ -88,14 +88,7 @@ class HierarchicalQP(BackendAllocator):
         by the hot path (:mod:`varact.allocation.hot_path`) when the problem allows it.
         """
         if self._hot and self._hot_path_applies(problem):
-            # BackendAllocator._allocate_hot(problem, allocate_banded), one call less
-            try:
-                answer = allocate_banded(self, problem)
-            except Exception:  # noqa: BLE001 - the general path decides (and reports)
-                answer = None
-            if type(answer) is AllocationResult:
-                return answer
-            return self._allocate_answered(problem, answer)
+            return self._allocate_hot(problem, allocate_banded)
         return Allocator.allocate(self, problem)
 
     def build(self, problem: AllocationProblem) -> QPData:

@@ -127,14 +127,7 @@ class PrioritisedQP(BackendAllocator):
         allows it: the same forces, fewer steps.
         """
         if self._hot and self._hot_path_applies(problem):
-            # BackendAllocator._allocate_hot(problem, allocate_weighted), one call less
-            try:
-                answer = allocate_weighted(self, problem)
-            except Exception:  # noqa: BLE001 - the general path decides (and reports)
-                answer = None
-            if type(answer) is AllocationResult:
-                return answer
-            return self._allocate_answered(problem, answer)
+            return self._allocate_hot(problem, allocate_weighted)
         return Allocator.allocate(self, problem)
 
     def factors(self, problem: AllocationProblem) -> np.ndarray:
