@@ -47,6 +47,7 @@ along body x and body y).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -167,6 +168,7 @@ class PathFollower:
             if not isinstance(prime, LawCPrime):
                 raise LawUnavailableError(prime)
         self._last_A: NDArray[np.float64] | None = None
+        self._last_values: list[list[float]] | None = None
         self._decided_for: NDArray[np.float64] | None = None
         self._authority_of: LawDecision | None = None
         self._turning_of: LawDecision | None = None
@@ -374,24 +376,39 @@ class PathFollower:
         return mass * speed * speed * kappa + drag
 
     def _decide(self, t: float, A: ArrayLike, lower: ArrayLike | None,
-                upper: ArrayLike | None) -> LawDecision:
-        """The selector's decision, or the forced law; reused while A does not change."""
+                upper: ArrayLike | None, checked: bool = False) -> LawDecision:
+        """The selector's decision, or the forced law; reused while A does not change.
+
+        ``checked``: ``t`` is a finite float, ``A`` a finite float array (3, n) and ``lower``,
+        ``upper`` checked (n,) bounds (the controller's per-step call): the selector then
+        skips its input checks (:meth:`LawSelector._select_checked`).
+        """
         self._decided_for = None
         matrix = np.asarray(A, dtype=float)
         if self.decision is not None and self._last_A is not None \
-                and matrix.shape == self._last_A.shape and np.array_equal(matrix, self._last_A):
-            return self.decision
+                and matrix.shape == self._last_A.shape and matrix.tolist() == self._last_values:
+            return self.decision  # (tolist: the same entries, as np.array_equal; NaN never)
+        kept = matrix.copy()
         if self.law in ("C'", "vectoring"):
             decision = LawDecision("C'", False, self.forward_axis, {},
                                    f"law {self.law} forced")
         elif self.law == "auto":
-            demand = self.demand(t) if lower is not None and upper is not None else None
-            decision = self.selector.select(t, matrix, lower, upper, demand,
-                                            self.thruster_names)
+            bounded = lower is not None and upper is not None
+            demand = self.demand(t) if bounded else None
+            selector = self.selector
+            if checked and type(selector).select is LawSelector.select \
+                    and (demand is None or 0.0 <= demand < math.inf):
+                decision = selector._select_checked(t, matrix, lower if bounded else None,
+                                                    upper if bounded else None, demand,
+                                                    self.thruster_names, kept)
+            else:
+                decision = selector.select(t, matrix, lower, upper, demand,
+                                           self.thruster_names)
         elif self.law == "C":
             orientation = self.law_c.orientation is not None
             decision = LawDecision("C", orientation, None, {}, "law C forced")
-        self._last_A = matrix.copy()
+        self._last_A = kept
+        self._last_values = kept.tolist()
         self.decision = decision
         return decision
 
@@ -422,7 +439,7 @@ class PathFollower:
             self.reset(state)
         decision = self.decision
         if decision is None or A is not self._decided_for:
-            decision = self._decide(t, A, lower, upper)
+            decision = self._decide(t, A, lower, upper, True)
             self._decided_for = A
         elif decision is self._plan and self._mode == self._plan_mode:  # (_set_plan)
             law = self._plan_law
@@ -483,20 +500,22 @@ class PathFollower:
                     except LawUnavailableError as error:
                         why = str(error)
                     else:
-                        self._record(t, "C'", decision.reason)
+                        if self._mode != "C'":  # (_record; the reason is built when read)
+                            self._record(t, "C'", decision.reason)
                         self._set_plan(decision, "C'", law)
                         return stack
                 else:
                     why = law
-                reason = (f"{decision.reason}. Law C' is unavailable ({why}); the heading "
-                          f"points the force axis where the path needs force instead (law "
-                          f"vectoring)")
                 planned = isinstance(law, str)  # C' unavailable on this axis, not at a state
             else:
-                reason = decision.reason
+                why = None
                 planned = True
             vectoring = self._law_vectoring(decision.forward_axis)
-            self._record(t, "vectoring", reason)
+            if self._mode != "vectoring":  # (_record)
+                reason = decision.reason if why is None else (
+                    f"{decision.reason}. Law C' is unavailable ({why}); the heading points "
+                    f"the force axis where the path needs force instead (law vectoring)")
+                self._record(t, "vectoring", reason)
             if planned:
                 self._set_plan(decision, "vectoring", vectoring)
             return vectoring._tasks(t, values, self.s, A)

@@ -60,8 +60,9 @@ thrusters are lost or weak (by their names, or T1..Tn) and what the others can s
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -134,6 +135,38 @@ class LawDecision:
     forward_axis: float | None
     measures: dict[str, float] = field(default_factory=dict)
     reason: str = ""
+    #: (function, arguments) that write ``reason`` when it is first read (the selector's
+    #: decisions: most are never explained, so the text is built only when asked for)
+    _explain: tuple[Callable[..., str], tuple[Any, ...]] | None = field(
+        default=None, init=False, repr=False, compare=False)
+
+    @classmethod
+    def _explained_later(cls, law: str, orientation: bool, forward_axis: float | None,
+                         measures: dict[str, float], function: Callable[..., str],
+                         arguments: tuple[Any, ...]) -> LawDecision:
+        """A decision whose ``reason`` is ``function(*arguments)``, built on first read.
+
+        ``arguments`` must be values that do not change afterwards (copies, floats, tuples).
+        """
+        decision = cls.__new__(cls)
+        setter = object.__setattr__
+        setter(decision, "law", law)
+        setter(decision, "orientation", orientation)
+        setter(decision, "forward_axis", forward_axis)
+        setter(decision, "measures", measures)
+        setter(decision, "_explain", (function, arguments))
+        return decision  # the slot "reason" stays empty: __getattr__ fills it
+
+    def __getattr__(self, name: str) -> Any:
+        # only called when normal lookup fails: the empty "reason" slot of _explained_later
+        if name == "reason":
+            explain = self._explain
+            if explain is not None:
+                text = explain[0](*explain[1])
+                object.__setattr__(self, "reason", text)
+                object.__setattr__(self, "_explain", None)
+                return text
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def mode(self) -> str:
@@ -241,9 +274,16 @@ def actuation_measures(A: ArrayLike, length_scale: float = 1.0) -> dict[str, flo
 
 
 def _measures(matrix: NDArray[np.float64], scale: float) -> dict[str, float]:
-    """:func:`actuation_measures` of a checked ``matrix`` (3 x n) and ``scale`` > 0.
+    """:func:`actuation_measures` of a checked ``matrix`` (3 x n) and ``scale`` > 0."""
+    return _measures_and_left(matrix, scale)[0]
 
-    One SVD of the force rows gives both their spread and the forward axis.
+
+def _measures_and_left(matrix: NDArray[np.float64], scale: float
+                       ) -> tuple[dict[str, float], NDArray[np.float64] | None]:
+    """:func:`_measures` and the left singular vectors of ``matrix[:2]`` (None for n = 1).
+
+    One SVD of the force rows gives both their spread and the forward axis (and the caller
+    can reuse it for :func:`_forward_axis`).
     """
     scaled = matrix.copy()
     scaled[2] /= scale
@@ -254,16 +294,17 @@ def _measures(matrix: NDArray[np.float64], scale: float) -> dict[str, float]:
     else:
         left, force_spread = None, 0.0
     rank3 = _spread(scaled, 2)
-    if np.abs(forces).max() > 0.0:
+    if forces.any():  # np.abs(forces).max() > 0.0 for finite entries
         alpha = _forward_axis(matrix, None, None, None, left)
-        along = math.cos(alpha) * matrix[0] + math.sin(alpha) * matrix[1]
-        rows = np.empty((2, matrix.shape[1]))  # np.vstack([along, scaled[2]])
-        rows[0] = along
+        rows = np.empty((2, matrix.shape[1]))  # [cos(alpha) A[0] + sin(alpha) A[1]; scaled[2]]
+        along = rows[0]
+        np.multiply(math.cos(alpha), matrix[0], out=along)
+        along += math.sin(alpha) * matrix[1]
         rows[1] = scaled[2]
         turn = _spread(rows, 1)
     else:
         turn = 0.0
-    return {"force_spread": force_spread, "rank3_spread": rank3, "turn_spread": turn}
+    return {"force_spread": force_spread, "rank3_spread": rank3, "turn_spread": turn}, left
 
 
 def _names(n: int, names: Sequence[str] | None) -> list[str]:
@@ -355,11 +396,6 @@ class LawSelector:
         largest = float(arms.max())
         return largest if largest > 0.0 else 1.0
 
-    def _flag(self, key: str, value: float, on: float, off: float, first: bool) -> bool:
-        threshold = off if (self._flags[key] and not first) else on
-        self._flags[key] = value > threshold
-        return self._flags[key]
-
     def select(self, t: float, A: ArrayLike, lower: ArrayLike | None = None,
                upper: ArrayLike | None = None, demand: float | None = None,
                names: Sequence[str] | None = None) -> LawDecision:
@@ -382,82 +418,126 @@ class LawSelector:
         time = as_finite_float("t", t)
         matrix = as_finite_array("A", A, (3, None))
         low = high = None
+        need = None
         if lower is not None and upper is not None:
             n = matrix.shape[1]
             low = as_finite_array("lower", lower, (n,), allow_inf=True)
             high = as_finite_array("upper", upper, (n,), allow_inf=True)
+            if demand is not None:
+                need = as_finite_float("demand", demand)
+                if need < 0:
+                    raise ValidationError("demand", "a force >= 0 [N]", demand)
+        # the caller may change its A later: the reason, built when read, keeps a copy
+        return self._select_checked(time, matrix, low, high, need, names, matrix.copy())
+
+    def _select_checked(self, time: float, matrix: NDArray[np.float64],
+                        low: NDArray[np.float64] | None, high: NDArray[np.float64] | None,
+                        need: float | None, names: Sequence[str] | None,
+                        kept: NDArray[np.float64]) -> LawDecision:
+        """:meth:`select` of checked values (what :class:`PathFollower` calls per step).
+
+        ``time`` a finite float, ``matrix`` a finite float array (3, n), ``low`` and ``high``
+        (n,) float arrays without NaN (both or neither), ``need`` a finite float >= 0 or None
+        (None also without bounds). ``kept``: ``matrix`` or a copy of it that nobody changes
+        afterwards (the reason, built when first read, uses it).
+        """
         if self.length_scale is None:
             self.length_scale = self._scale_from(matrix)
-        measures = _measures(matrix, self.length_scale)
+        measures, left = _measures_and_left(matrix, self.length_scale)
+        force_spread = measures["force_spread"]
+        turn_spread = measures["turn_spread"]
+        flags = self._flags
         first = self.current is None
         on, off = self.on_threshold, self.off_threshold
-        spread = self._flag("force_spread", measures["force_spread"], on, off, first)
-        rank3 = self._flag("rank3_spread", measures["rank3_spread"], on, off, first)
-        turn = self._flag("turn_spread", measures["turn_spread"], on, off, first)
+        # the hysteresis of _flag, written out
+        spread = flags["force_spread"] = force_spread > (
+            off if flags["force_spread"] and not first else on)
+        rank3 = flags["rank3_spread"] = measures["rank3_spread"] > (
+            off if flags["rank3_spread"] and not first else on)
+        turn = flags["turn_spread"] = turn_spread > (
+            off if flags["turn_spread"] and not first else on)
         capable = False
-        if lower is not None and upper is not None and demand is not None:
-            need = as_finite_float("demand", demand)
-            if need < 0:
-                raise ValidationError("demand", "a force >= 0 [N]", demand)
+        lateral = None
+        if need is not None:
             capability = _lateral_capability(matrix, low, high)
             ratio = math.inf if need == 0.0 and capability > 0.0 else (
                 capability / need if need > 0.0 else 0.0)
             measures["lateral_capability"] = capability
             measures["lateral_ratio"] = ratio
             measures["demand"] = need
-            capable = self._flag("lateral_ratio", ratio, self.capability_on,
-                                 self.capability_off, first)
-        label = _names(matrix.shape[1], names if names is not None else self.thruster_names)
-        status = _thruster_status(matrix, label)
-        prefix = f"{status}: " if status else ""
+            lateral = (capability, need)
+            capable = flags["lateral_ratio"] = ratio > (
+                self.capability_off if flags["lateral_ratio"] and not first
+                else self.capability_on)
+        source = names if names is not None else self.thruster_names
+        label_source = None if source is None else tuple(source)
         previous = self.current
-        spread_text = f"force spread {measures['force_spread']:.3g}"
-        rank2 = measures["force_spread"] > RANK_FLOOR
-        turn_rank = measures["turn_spread"] > RANK_FLOOR
-        if spread or (rank2 and (capable or not turn)):
-            law, alpha = "C", None
-            orientation = rank3
-            if spread:
-                how = f"the thrusters push in directions far enough apart ({spread_text})"
-            elif capable:
-                how = (f"the thrusters push in directions close together ({spread_text}), but "
-                       f"they can still push {measures['lateral_capability']:.3g} N in their "
-                       f"weakest direction where {measures['demand']:.3g} N is needed")
-            else:
-                how = (f"the thrusters push in directions close together ({spread_text}) and "
-                       f"nothing else can steer: the path is followed as far as the weak "
-                       f"thrusters allow")
-            if orientation:
-                reason = (f"{prefix}{how}, and forces and moment are independent (rank-3 "
-                          f"spread {measures['rank3_spread']:.3g}): law C steers the path "
-                          f"through the sideslip, with the orientation task")
-            else:
-                reason = (f"{prefix}{how}, but force and moment are tied (rank 2, rank-3 "
-                          f"spread {measures['rank3_spread']:.3g}): law C steers the path through "
-                          f"the sideslip, no orientation task")
-        elif turn or turn_rank:
-            law, orientation = "C'", False
+        if spread or (force_spread > RANK_FLOOR and (capable or not turn)):
+            law, alpha, orientation = "C", None, rank3
+            case = "C-spread" if spread else ("C-capable" if capable else "C-weak")
+        elif turn or turn_spread > RANK_FLOOR:
+            law, orientation, case = "C'", False, "C'"
             previous_axis = previous.forward_axis if previous is not None else None
-            alpha = _forward_axis(matrix, low, high, previous_axis)
-            reason = (f"{prefix}the remaining thrusters push along one direction "
-                      f"({math.degrees(alpha):.1f} deg in the body, {spread_text}) but not on "
-                      f"one line (turn spread {measures['turn_spread']:.3g}): they can push "
-                      f"along that axis and turn, so the path is steered through the heading")
-            if "lateral_ratio" in measures:
-                reason += (f"; sideways they manage {max(measures['lateral_capability'], 0):.3g}"
-                           f" N where {measures['demand']:.3g} N is needed")
+            alpha = _forward_axis(matrix, low, high, previous_axis, left)
         else:
             law, orientation, alpha = "none", False, None
-            if np.abs(matrix[:2]).max() <= 0.0:
-                what = "no thruster can push any more"
-            else:
-                what = ("the remaining thrusters push along one line (turn spread "
-                        f"{measures['turn_spread']:.3g}): every push comes with the same "
-                        "moment, so neither course nor heading can be steered")
-            reason = f"{prefix}{what}; the path cannot be followed"
-        decision = LawDecision(law, orientation, alpha, measures, reason)
-        if previous is None or previous.mode != decision.mode:
+            case = "none-no-force" if not matrix[:2].any() else "none-one-line"
+        decision = LawDecision._explained_later(
+            law, orientation, alpha, measures, _explain,
+            (case, orientation, alpha, force_spread, measures["rank3_spread"], turn_spread,
+             lateral, kept, label_source))
+        mode = "C+orientation" if law == "C" and orientation else law
+        if previous is None or previous.mode != mode:
             self.events.append(SwitchEvent(time, None if previous is None else previous.mode,
-                                           decision.mode, reason))
+                                           mode, decision.reason))
         self.current = decision
         return decision
+
+
+def _explain(case: str, orientation: bool, alpha: float | None, force_spread: float,
+             rank3_spread: float, turn_spread: float, lateral: tuple[float, float] | None,
+             matrix: NDArray[np.float64], names: Sequence[str] | None) -> str:
+    """The reason of a :meth:`LawSelector.select` decision, in words.
+
+    ``case``: which branch decided (``"C-spread"``, ``"C-capable"``, ``"C-weak"``, ``"C'"``,
+    ``"none-no-force"``, ``"none-one-line"``); ``lateral``: (lateral capability [N], demand
+    [N]) when the capability was checked.
+    """
+    label = _names(matrix.shape[1], names)
+    status = _thruster_status(matrix, label)
+    prefix = f"{status}: " if status else ""
+    spread_text = f"force spread {force_spread:.3g}"
+    if case.startswith("C-"):
+        if case == "C-spread":
+            how = f"the thrusters push in directions far enough apart ({spread_text})"
+        elif case == "C-capable":
+            how = (f"the thrusters push in directions close together ({spread_text}), but "
+                   f"they can still push {lateral[0]:.3g} N in their "
+                   f"weakest direction where {lateral[1]:.3g} N is needed")
+        else:
+            how = (f"the thrusters push in directions close together ({spread_text}) and "
+                   f"nothing else can steer: the path is followed as far as the weak "
+                   f"thrusters allow")
+        if orientation:
+            return (f"{prefix}{how}, and forces and moment are independent (rank-3 "
+                    f"spread {rank3_spread:.3g}): law C steers the path "
+                    f"through the sideslip, with the orientation task")
+        return (f"{prefix}{how}, but force and moment are tied (rank 2, rank-3 "
+                f"spread {rank3_spread:.3g}): law C steers the path through "
+                f"the sideslip, no orientation task")
+    if case == "C'":
+        reason = (f"{prefix}the remaining thrusters push along one direction "
+                  f"({math.degrees(alpha):.1f} deg in the body, {spread_text}) but not on "
+                  f"one line (turn spread {turn_spread:.3g}): they can push "
+                  f"along that axis and turn, so the path is steered through the heading")
+        if lateral is not None:
+            reason += (f"; sideways they manage {max(lateral[0], 0):.3g}"
+                       f" N where {lateral[1]:.3g} N is needed")
+        return reason
+    if case == "none-no-force":
+        what = "no thruster can push any more"
+    else:
+        what = ("the remaining thrusters push along one line (turn spread "
+                f"{turn_spread:.3g}): every push comes with the same "
+                "moment, so neither course nor heading can be steered")
+    return f"{prefix}{what}; the path cannot be followed"
