@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from varact.errors import Described, ValidationError
 
 _FLOAT = np.dtype(np.float64)
+_SUM = np.add.reduce  # ndarray.sum without its Python wrapper
 
 __all__ = [
     "as_finite_array",
@@ -60,15 +61,21 @@ def as_finite_array(
     allow_inf
         Accept +-inf (never NaN), e.g. for unbounded limits.
     """
-    if type(value) is np.ndarray and value.dtype == _FLOAT and shape is not None \
-            and value.ndim == len(shape) \
-            and all(want is None or got == want
-                    for got, want in zip(value.shape, shape, strict=False)):
+    if type(value) is np.ndarray and shape is not None \
+            and (value.dtype is _FLOAT or value.dtype == _FLOAT):
         # fast path for the control loop: a float array of the right shape whose sum is
         # finite has no NaN or inf (an overflowing sum falls through to the full check)
-        total = float(value.sum())
-        if total - total == 0.0:
-            return value
+        got = value.shape
+        fits = len(got) == len(shape)
+        if fits:
+            for have, want in zip(got, shape, strict=True):
+                if want is not None and have != want:
+                    fits = False
+                    break
+        if fits:
+            total = float(_SUM(value, None))
+            if total - total == 0.0:
+                return value
     if np.iscomplexobj(value):  # asarray(dtype=float) would silently drop the imaginary part
         complex_array = np.asarray(value)
         if (complex_array.imag != 0).any():

@@ -84,6 +84,12 @@ RANK_FLOOR = 1e-9
 #: a thruster whose column is weaker than this fraction of the strongest one is called "weak"
 WEAK_FRACTION = 0.1
 
+# the reductions behind ndarray.sum / .min / .max, called without their Python wrappers
+# (the same ufunc reductions, so the same results)
+_SUM = np.add.reduce
+_MIN = np.minimum.reduce
+_MAX = np.maximum.reduce
+
 _DIRECTIONS = np.linspace(0.0, 2.0 * math.pi, 72, endpoint=False)
 _UNIT = np.stack([np.cos(_DIRECTIONS), np.sin(_DIRECTIONS)])  # (2, 72)
 
@@ -185,10 +191,10 @@ def _spread(rows: NDArray[np.float64], index: int) -> float:
     """sigma_index / sigma_1 of ``rows`` (0 when it has fewer singular values or is zero)."""
     if rows.shape[1] <= index:
         return 0.0
-    values = singular_values(rows)
-    if values[0] <= 0.0 or values.size <= index:
+    values = singular_values(rows).tolist()
+    if values[0] <= 0.0 or len(values) <= index:
         return 0.0
-    return float(values[index] / values[0])
+    return values[index] / values[0]
 
 
 def forward_axis(A: ArrayLike, lower: ArrayLike | None = None,
@@ -222,13 +228,13 @@ def _forward_axis(matrix: NDArray[np.float64], low: NDArray[np.float64] | None,
     e = left[:, 0]
     push = e @ forces
     if low is not None and high is not None:
-        ahead = float(np.maximum(high * push, low * push).sum())
-        astern = float(np.maximum(-high * push, -low * push).sum())
+        ahead = float(_SUM(np.maximum(high * push, low * push)))
+        astern = float(_SUM(np.maximum(-high * push, -low * push)))
         preference = ahead - astern
         scale = abs(ahead) + abs(astern)
     else:
-        preference = float(push.sum())
-        scale = float(np.abs(push).sum())
+        preference = float(_SUM(push))
+        scale = float(_SUM(np.abs(push)))
     if abs(preference) <= 1e-9 * max(scale, 1e-300):
         if previous is not None:
             preference = math.cos(previous) * e[0] + math.sin(previous) * e[1]
@@ -257,8 +263,8 @@ def _lateral_capability(matrix: NDArray[np.float64], low: NDArray[np.float64],
                         high: NDArray[np.float64]) -> float:
     """:func:`lateral_capability` of a checked ``matrix`` and bounds."""
     along = _UNIT.T @ matrix[:2]  # (72, n)
-    support = np.maximum(along * high, along * low).sum(axis=1)
-    return float(support.min())
+    support = _SUM(np.maximum(along * high, along * low), 1)
+    return float(_MIN(support))
 
 
 def actuation_measures(A: ArrayLike, length_scale: float = 1.0) -> dict[str, float]:
@@ -290,11 +296,12 @@ def _measures_and_left(matrix: NDArray[np.float64], scale: float
     forces = matrix[:2]
     if forces.shape[1] > 1:
         left, values, _ = reduced_svd(forces)
-        force_spread = 0.0 if values[0] <= 0.0 else float(values[1] / values[0])
+        first, second = values.tolist()
+        force_spread = 0.0 if first <= 0.0 else second / first
     else:
         left, force_spread = None, 0.0
     rank3 = _spread(scaled, 2)
-    if forces.any():  # np.abs(forces).max() > 0.0 for finite entries
+    if np.count_nonzero(forces):  # np.abs(forces).max() > 0.0 for finite entries
         alpha = _forward_axis(matrix, None, None, None, left)
         rows = np.empty((2, matrix.shape[1]))  # [cos(alpha) A[0] + sin(alpha) A[1]; scaled[2]]
         along = rows[0]
@@ -481,7 +488,7 @@ class LawSelector:
             alpha = _forward_axis(matrix, low, high, previous_axis, left)
         else:
             law, orientation, alpha = "none", False, None
-            case = "none-no-force" if not matrix[:2].any() else "none-one-line"
+            case = "none-no-force" if not np.count_nonzero(matrix[:2]) else "none-one-line"
         decision = LawDecision._explained_later(
             law, orientation, alpha, measures, _explain,
             (case, orientation, alpha, force_spread, measures["rank3_spread"], turn_spread,
