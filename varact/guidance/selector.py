@@ -279,6 +279,21 @@ def actuation_measures(A: ArrayLike, length_scale: float = 1.0) -> dict[str, flo
     return _measures(matrix, scale)
 
 
+_DIVISORS: dict[float, NDArray[np.float64]] = {}
+
+
+def _row_divisor(scale: float) -> NDArray[np.float64]:
+    """The column ``(1, 1, scale)`` (3, 1), kept per scale (read-only)."""
+    divisor = _DIVISORS.get(scale)
+    if divisor is None:
+        if len(_DIVISORS) > 64:
+            _DIVISORS.clear()
+        divisor = np.array([[1.0], [1.0], [scale]])
+        divisor.setflags(write=False)
+        _DIVISORS[scale] = divisor
+    return divisor
+
+
 def _measures(matrix: NDArray[np.float64], scale: float) -> dict[str, float]:
     """:func:`actuation_measures` of a checked ``matrix`` (3 x n) and ``scale`` > 0."""
     return _measures_and_left(matrix, scale)[0]
@@ -291,8 +306,7 @@ def _measures_and_left(matrix: NDArray[np.float64], scale: float
     One SVD of the force rows gives both their spread and the forward axis (and the caller
     can reuse it for :func:`_forward_axis`).
     """
-    scaled = matrix.copy()
-    scaled[2] /= scale
+    scaled = matrix / _row_divisor(scale)  # the torque row / scale (x / 1.0 is exact)
     forces = matrix[:2]
     if forces.shape[1] > 1:
         left, values, _ = reduced_svd(forces)
