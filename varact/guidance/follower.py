@@ -367,7 +367,10 @@ class PathFollower:
             except (ValueError, AttributeError):  # pragma: no cover - paths always have it
                 kappa = 0.0
         M = getattr(self.dynamics, "M", None)
-        mass = 0.0 if M is None else float(max(abs(M[0][0]), abs(M[1][1])))
+        if type(M) is np.ndarray and M.ndim == 2:
+            mass = float(max(abs(M[0, 0]), abs(M[1, 1])))  # M[0][0], M[1][1] without views
+        else:
+            mass = 0.0 if M is None else float(max(abs(M[0][0]), abs(M[1][1])))
         drag = 0.0
         bias = getattr(self.dynamics, "bias", None)
         if bias is not None:

@@ -114,6 +114,16 @@ class Circle(Arc):
                 name in vars(cls) for name in ("_local", "total_turn", "_turn")):
             cls._closed_values = Path._closed_values  # type: ignore[method-assign]
 
+    def curvature(self, s: float) -> float:
+        """Return ``kappa(s) = +-1/R`` [1/m]: what :meth:`evaluate` gives, without the point."""
+        cls = type(self)
+        if cls._closed_values is not Circle._closed_values or cls.evaluate is not Path.evaluate:
+            return super().curvature(s)  # a subclass with its own evaluation
+        s = float(s)
+        if not math.isfinite(s):
+            return self.evaluate(s).curvature  # evaluate's error for nan and inf
+        return self._kappa
+
     @property
     def total_turn(self) -> float:
         """``+-2 pi`` [rad]."""
