@@ -133,7 +133,9 @@ class LawDecision:
         ``force_spread``, ``rank3_spread``, ``turn_spread`` (module docstring) and, with
         bounds, ``lateral_capability`` [N] and ``lateral_ratio``.
     reason
-        Explanation, in words.
+        Explanation, in words. The selector's decisions build it when it is first read (most
+        are never explained: the text matters when the law changes), from values kept at the
+        decision, so it is the same text whenever it is read.
     """
 
     law: str
