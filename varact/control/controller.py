@@ -42,6 +42,7 @@ Array = NDArray[np.float64]
 _FLOAT = np.dtype(np.float64)
 #: ``np.dot`` without its ``__array_function__`` dispatch (the same C function, the same BLAS)
 _dot = getattr(np.dot, "_implementation", np.dot)
+_smallest, _largest = np.minimum.reduce, np.maximum.reduce
 
 #: status of a step whose guidance could not produce finite tasks
 GUIDANCE_FAILED = "guidance-failed"
@@ -301,7 +302,7 @@ class Controller:
             if key == self._d_key:
                 return efficiency, key
         d = as_finite_array("efficiency_estimate", efficiency, (self.n,))
-        if d.min() < 0.0 or d.max() > 1.0:
+        if _smallest(d) < 0.0 or _largest(d) > 1.0:  # finite: the plain reductions
             index = int(np.flatnonzero((d < 0) | (d > 1))[0])
             raise ValidationError(f"efficiency_estimate[{index}]", "a number in [0, 1]",
                                   float(d[index]))

@@ -42,12 +42,23 @@ class ApproachAngle:
         ``delta_dot = -theta_a k sech^2 y1_dot`` and
         ``delta_ddot = -theta_a k sech^2 (y1_ddot - 2 k T y1_dot^2)``.
         """
+        delta, delta_dot, gain, tanh = self._first_rates(y1, y1_dot)
+        return delta, delta_dot, self._second_rate(gain, tanh, y1_dot, y1_ddot)
+
+    def _first_rates(self, y1: float, y1_dot: float) -> tuple[float, float, float, float]:
+        """``(delta, delta_dot, gain, T)``: :meth:`rates` up to ``delta_dot``, for the laws.
+
+        ``gain = -theta_a k sech^2``; with ``T`` it gives ``delta_ddot`` once ``y1_ddot`` is
+        known (:meth:`_second_rate`). The operations of :meth:`rates`, in its order.
+        """
         k = self.k_delta
         tanh = math.tanh(k * y1)
-        sech2 = 1.0 - tanh * tanh
-        gain = -self.theta_a * k * sech2
-        return (-self.theta_a * tanh, gain * y1_dot,
-                gain * (y1_ddot - 2.0 * k * tanh * y1_dot * y1_dot))
+        gain = -self.theta_a * k * (1.0 - tanh * tanh)
+        return -self.theta_a * tanh, gain * y1_dot, gain, tanh
+
+    def _second_rate(self, gain: float, tanh: float, y1_dot: float, y1_ddot: float) -> float:
+        """``delta_ddot`` from :meth:`_first_rates`' ``gain`` and ``T``."""
+        return gain * (y1_ddot - 2.0 * self.k_delta * tanh * y1_dot * y1_dot)
 
     def __repr__(self) -> str:
         return f"ApproachAngle(theta_a={self.theta_a:g}, k_delta={self.k_delta:g})"

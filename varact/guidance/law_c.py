@@ -169,11 +169,8 @@ class LawC(PerStepLaw):
         (_, _, _, theta_c, kappa, dkappa, _, y1, nu, beta, psi, s_dot, s1_dot, y1_dot,
          at_end) = errors
         approach = self.approach
-        if type(approach) is ApproachAngle:  # ApproachAngle.rates, written out
-            k = approach.k_delta
-            tanh = math.tanh(k * y1)
-            delta = -approach.theta_a * tanh
-            delta_dot = -approach.theta_a * k * (1.0 - tanh * tanh) * y1_dot
+        if type(approach) is ApproachAngle:  # ApproachAngle.rates without delta_ddot
+            delta, delta_dot, _, _ = approach._first_rates(y1, y1_dot)
         else:
             delta, delta_dot, _ = approach.rates(y1, y1_dot)
         if nu < self.min_speed or nu == 0.0:

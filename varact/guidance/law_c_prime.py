@@ -393,12 +393,8 @@ class LawCPrime(PerStepLaw):
         forward_jerk = u_ref_ddot - k_u * forward
         approach = self.approach
         plain_approach = type(approach) is ApproachAngle
-        if plain_approach:  # ApproachAngle.rates, written out
-            k_delta = approach.k_delta
-            tanh = math.tanh(k_delta * y1)
-            gain = -approach.theta_a * k_delta * (1.0 - tanh * tanh)
-            delta = -approach.theta_a * tanh
-            delta_dot = gain * y1_dot
+        if plain_approach:  # ApproachAngle.rates in two parts (delta_ddot below)
+            delta, delta_dot, gain, tanh = approach._first_rates(y1, y1_dot)
         else:
             delta, delta_dot, _ = approach.rates(y1, y1_dot)
         w_speed, w_course = self._row_weights
@@ -450,7 +446,7 @@ class LawCPrime(PerStepLaw):
         y1_ddot = (nu_dot * sin_psi + nu * cos_psi * psi_dot
                    - (kappa_dot * s_dot + kappa * s_ddot) * s1 - kappa * s_dot * s1_dot)
         if plain_approach:
-            delta_ddot = gain * (y1_ddot - 2.0 * k_delta * tanh * y1_dot * y1_dot)
+            delta_ddot = approach._second_rate(gain, tanh, y1_dot, y1_ddot)
         else:
             _, _, delta_ddot = approach.rates(y1, y1_dot, y1_ddot)
         factor = 1.0 + b1

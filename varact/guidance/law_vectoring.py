@@ -218,12 +218,8 @@ class LawVectoring(PerStepLaw):
         px_dot, py_dot = ct * u - st * v, st * u + ct * v
         approach = self.approach
         plain_approach = type(approach) is ApproachAngle
-        if plain_approach:  # ApproachAngle.rates, written out
-            k_delta = approach.k_delta
-            tanh = math.tanh(k_delta * y1)
-            gain = -approach.theta_a * k_delta * (1.0 - tanh * tanh)
-            delta = -approach.theta_a * tanh
-            delta_dot = gain * y1_dot
+        if plain_approach:  # ApproachAngle.rates in two parts (delta_ddot below)
+            delta, delta_dot, gain, tanh = approach._first_rates(y1, y1_dot)
         else:
             delta, delta_dot, _ = approach.rates(y1, y1_dot)
         chi = theta_c + delta
@@ -264,7 +260,7 @@ class LawVectoring(PerStepLaw):
         else:
             s_ddot, y1_ddot = 0.0, 0.0
         if plain_approach:
-            delta_ddot = gain * (y1_ddot - 2.0 * k_delta * tanh * y1_dot * y1_dot)
+            delta_ddot = approach._second_rate(gain, tanh, y1_dot, y1_ddot)
         else:
             _, _, delta_ddot = approach.rates(y1, y1_dot, y1_ddot)
         chi_ddot = dkappa * s_dot ** 2 + kappa * s_ddot + delta_ddot
