@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import pickle
+import zlib
 
 import numpy as np
 import pytest
@@ -129,20 +130,28 @@ def plain_derivative(vehicle, t, state, forces):
     """The plant written out with arrays (the form the float path replaces)."""
     x, y, theta, u, v, r = state
     d = vehicle.efficiency(t, state)
-    tau = vehicle.geometry @ (d * forces)
+    thrust = d * forces
+    tau = vehicle.geometry @ thrust
+    # the size of tau before its terms cancel (the round-off of a sum scales with its terms)
+    magnitude = np.abs(vehicle.geometry) @ np.abs(thrust)
     if vehicle.disturbance is not None:
-        tau = tau + vehicle.disturbance.force(t, state)
+        wave = vehicle.disturbance.force(t, state)
+        tau = tau + wave
+        magnitude = magnitude + np.abs(wave)
     dynamics = vehicle.dynamics
+    # the float bias twins sum their terms in their own order (equal to 1e-14 of the largest
+    # component, test_float_bias_terms_equal_the_array_bias): every component may carry the
+    # round-off of the largest
     if vehicle.current is None:
         bias = dynamics.bias(state)
-        scale = np.abs(tau) + np.abs(bias)
+        scale = magnitude + np.abs(bias).max()
     else:
         nu_c, nu_c_dot = body_current(vehicle.current, t, state)
         nu = state[3:]
         rigid, fluid = dynamics.rigid_body_bias(nu), dynamics.fluid_bias(nu - nu_c)
         added = dynamics.added_mass_matrix @ nu_c_dot
         bias = rigid + fluid - added
-        scale = (np.abs(tau) + np.abs(rigid) + np.abs(fluid)
+        scale = (magnitude + np.abs(rigid).max() + np.abs(fluid).max()
                  + np.abs(dynamics.added_mass_matrix) @ np.abs(nu_c_dot))
     nu_dot = dynamics.M_inv @ (tau - bias)
     c, s = math.cos(theta), math.sin(theta)
@@ -165,7 +174,8 @@ def test_the_float_derivative_is_the_array_arithmetic(model, current, disturbanc
         pytest.skip("the model cannot run in a current")
     efficiency = {1: RampEfficiency(3.0, 8.0, 1.0, 0.2), 3: StepEfficiency(5.0, 0.0)}
     vehicle = _vehicle(dynamics, CURRENTS[current], DISTURBANCES[disturbance], efficiency)
-    rng = np.random.default_rng(hash((model, current, disturbance)) % 2**32)
+    # a seed of the case's name that every process draws alike (hash() of a str is salted)
+    rng = np.random.default_rng(zlib.crc32(f"{model}/{current}/{disturbance}".encode()))
     for state in _random_states(rng, 25):
         t = float(rng.uniform(0.0, 10.0))
         forces = rng.uniform(-50.0, 50.0, vehicle.n_thrusters)
