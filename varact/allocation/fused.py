@@ -14,7 +14,10 @@ are the same to the last bit, but without an :class:`AllocationProblem` or a res
   so that exact scaling cancels (the fused step takes task scales where it is exact: ``h_ref``
   between 1e-200 and 1e200, else the general path);
 - the rate-limit window, the bound check of the solver's answer and the guard's clip in Python
-  floats (the same operations).
+  floats (the same operations);
+- a lost thruster (``d_i = 0``) fixed at the admissible value of its window nearest to 0 and
+  the QP on the free columns, as :meth:`AllocationProblem._refresh
+  <varact.allocation.AllocationProblem._refresh>` does.
 
 Bit-identity matters here beyond tidiness: with its small relative effort (1e-8) the weighted
 QP of a vehicle with more forces than task rows is steered in its null space by that effort,
