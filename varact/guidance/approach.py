@@ -62,3 +62,26 @@ class ApproachAngle:
 
     def __repr__(self) -> str:
         return f"ApproachAngle(theta_a={self.theta_a:g}, k_delta={self.k_delta:g})"
+
+
+def first_rates(approach: ApproachAngle, y1: float, y1_dot: float
+                ) -> tuple[float, float, float | None, float | None]:
+    """``(delta, delta_dot, gain, T)`` for a law's step, ``delta_ddot`` to follow.
+
+    An :class:`ApproachAngle` itself gives :meth:`ApproachAngle._first_rates` (what
+    :meth:`~ApproachAngle.rates` computes, in its order); a subclass, which may override
+    ``rates``, gives its ``rates`` with ``gain`` and ``T`` None. :func:`second_rate` takes the
+    same four values.
+    """
+    if type(approach) is ApproachAngle:
+        return approach._first_rates(y1, y1_dot)
+    delta, delta_dot, _ = approach.rates(y1, y1_dot)
+    return delta, delta_dot, None, None
+
+
+def second_rate(approach: ApproachAngle, y1: float, y1_dot: float, y1_ddot: float,
+                gain: float | None, tanh: float | None) -> float:
+    """``delta_ddot`` once ``y1_ddot`` is known, from what :func:`first_rates` returned."""
+    if gain is not None:
+        return approach._second_rate(gain, tanh, y1_dot, y1_ddot)
+    return approach.rates(y1, y1_dot, y1_ddot)[2]

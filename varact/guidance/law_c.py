@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike
 from varact._validation import as_finite_float, check_nonnegative, check_positive
 from varact.errors import GuidanceError, ValidationError
 from varact.guidance._state import PerStepLaw, unpack_state
-from varact.guidance.approach import ApproachAngle
+from varact.guidance.approach import ApproachAngle, first_rates
 from varact.guidance.frenet import target_acceleration
 from varact.guidance.orientation import (
     AlongPath,
@@ -169,10 +169,7 @@ class LawC(PerStepLaw):
         (_, _, _, theta_c, kappa, dkappa, _, y1, nu, beta, psi, s_dot, s1_dot, y1_dot,
          at_end) = errors
         approach = self.approach
-        if type(approach) is ApproachAngle:  # ApproachAngle.rates without delta_ddot
-            delta, delta_dot, _, _ = approach._first_rates(y1, y1_dot)
-        else:
-            delta, delta_dot, _ = approach.rates(y1, y1_dot)
+        delta, delta_dot, _, _ = first_rates(approach, y1, y1_dot)
         if nu < self.min_speed or nu == 0.0:
             beta = _PI - (_PI - (theta_c + delta - theta_m)) % _TWO_PI  # wrap_angle
             psi = delta

@@ -63,7 +63,7 @@ from varact.guidance._state import (
     has_bias_terms,
     unpack_state,
 )
-from varact.guidance.approach import ApproachAngle
+from varact.guidance.approach import ApproachAngle, first_rates, second_rate
 from varact.guidance.law_c import _check_finite
 from varact.guidance.speed import SpeedReference, as_speed_reference
 from varact.guidance.tasks import LateralRow, Task, TaskStack, no_lateral_force_task
@@ -392,11 +392,7 @@ class LawCPrime(PerStepLaw):
         forward = u_ref_dot + k_u * (u_ref - u_rho)
         forward_jerk = u_ref_ddot - k_u * forward
         approach = self.approach
-        plain_approach = type(approach) is ApproachAngle
-        if plain_approach:  # ApproachAngle.rates in two parts (delta_ddot below)
-            delta, delta_dot, gain, tanh = approach._first_rates(y1, y1_dot)
-        else:
-            delta, delta_dot, _ = approach.rates(y1, y1_dot)
+        delta, delta_dot, gain, tanh = first_rates(approach, y1, y1_dot)  # delta_ddot below
         w_speed, w_course = self._row_weights
         state_array = np.array(values, dtype=float)
         bias = None
@@ -445,10 +441,7 @@ class LawCPrime(PerStepLaw):
         kappa_dot = dkappa * s_dot
         y1_ddot = (nu_dot * sin_psi + nu * cos_psi * psi_dot
                    - (kappa_dot * s_dot + kappa * s_ddot) * s1 - kappa * s_dot * s1_dot)
-        if plain_approach:
-            delta_ddot = approach._second_rate(gain, tanh, y1_dot, y1_ddot)
-        else:
-            _, _, delta_ddot = approach.rates(y1, y1_dot, y1_ddot)
+        delta_ddot = second_rate(approach, y1, y1_dot, y1_ddot, gain, tanh)
         factor = 1.0 + b1
         if factor < self.factor_tolerance:
             raise LawUnavailableError(

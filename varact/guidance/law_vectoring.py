@@ -57,7 +57,7 @@ from varact.guidance._state import (
     has_bias_terms,
     unpack_state,
 )
-from varact.guidance.approach import ApproachAngle
+from varact.guidance.approach import ApproachAngle, first_rates, second_rate
 from varact.guidance.law_c import _check_finite
 from varact.guidance.speed import SpeedReference, as_speed_reference
 from varact.guidance.tasks import LateralRow, Task, TaskStack
@@ -217,11 +217,7 @@ class LawVectoring(PerStepLaw):
         ct, st = math.cos(theta), math.sin(theta)
         px_dot, py_dot = ct * u - st * v, st * u + ct * v
         approach = self.approach
-        plain_approach = type(approach) is ApproachAngle
-        if plain_approach:  # ApproachAngle.rates in two parts (delta_ddot below)
-            delta, delta_dot, gain, tanh = approach._first_rates(y1, y1_dot)
-        else:
-            delta, delta_dot, _ = approach.rates(y1, y1_dot)
+        delta, delta_dot, gain, tanh = first_rates(approach, y1, y1_dot)  # delta_ddot below
         chi = theta_c + delta
         chi_dot = kappa * s_dot + delta_dot
         cc, sc = math.cos(chi), math.sin(chi)
@@ -259,10 +255,7 @@ class LawVectoring(PerStepLaw):
                        - (kappa_dot * s_dot + kappa * s_ddot) * s1 - kappa * s_dot * s1_dot)
         else:
             s_ddot, y1_ddot = 0.0, 0.0
-        if plain_approach:
-            delta_ddot = approach._second_rate(gain, tanh, y1_dot, y1_ddot)
-        else:
-            _, _, delta_ddot = approach.rates(y1, y1_dot, y1_ddot)
+        delta_ddot = second_rate(approach, y1, y1_dot, y1_ddot, gain, tanh)
         chi_ddot = dkappa * s_dot ** 2 + kappa * s_ddot + delta_ddot
         # derivatives of v_d (second derivative of U and third of chi_d neglected)
         vdd_x = -speed * (chi_ddot * sc + chi_dot * chi_dot * cc) - 2 * speed_dot * chi_dot * sc
