@@ -168,6 +168,18 @@ class BandedPlan:
         self.scalar = np.empty(())
 
 
+def _plan_of(allocator: Any, structure: tuple, kind: type, *arguments: Any) -> Any:
+    """The allocator's plan of ``structure`` (``kind(*arguments)`` the first time), now its last.
+
+    The lookup past the identity test with the last structure that both kernels make first.
+    """
+    plan = allocator._plans.get(structure)
+    if plan is None:
+        plan = allocator._plans[structure] = kind(*arguments)
+    allocator._last_plan = (structure, plan)
+    return plan
+
+
 def _solve(backend: Any, H: Array, h: Array, C: Array, bu: Array, bl: Array, nx: int):
     """``(x, status, iterations)`` from an exact backend (DAQP's persistent model directly)."""
     stacked = getattr(backend, "solve_stacked", None)
@@ -322,11 +334,8 @@ def allocate_weighted(allocator: Any, problem: AllocationProblem) -> Any:
     if last[0] is structure or last[0] == structure:  # the last structure (tuples: no hash)
         plan = last[1]
     else:
-        plan = allocator._plans.get(structure)
-        if plan is None:
-            plan = allocator._plans[structure] = WeightedPlan(
-            problem, allocator.gamma, allocator.effort)
-        allocator._last_plan = (structure, plan)
+        plan = _plan_of(allocator, structure, WeightedPlan, problem, allocator.gamma,
+                        allocator.effort)
     # the effort curvature (effort_scale, written out)
     curvature = plan.curvature
     _dot(plan.rho_top, squares if plan.whole_top else squares[plan.top], curvature)
@@ -442,10 +451,7 @@ def allocate_banded(allocator: Any, problem: AllocationProblem) -> Any:
     if last[0] is structure or last[0] == structure:  # the last structure (tuples: no hash)
         plan = last[1]
     else:
-        plan = allocator._plans.get(structure)
-        if plan is None:
-            plan = allocator._plans[structure] = BandedPlan(problem, allocator.effort)
-        allocator._last_plan = (structure, plan)
+        plan = _plan_of(allocator, structure, BandedPlan, problem, allocator.effort)
     norms = plan.norms
     _sqrt(problem._row_norms_squared, norms)
     values = _tolist(norms)
