@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike
 
 from varact._validation import as_finite_array, as_finite_float, check_positive
 from varact.errors import ValidationError
-from varact.guidance.paths.base import Path
+from varact.guidance.paths.base import Path, lap_and_local
 
 __all__ = ["Arc", "Circle"]
 
@@ -132,15 +132,10 @@ class Circle(Arc):
     def _closed_values(self, s: float) -> tuple[float, float, float, float, float, float]:
         """:meth:`Path._closed_values` with :meth:`Arc._local` written out (the per-step path).
 
-        The same operations in the same order as the general lap counting and ``_local``, so
-        the same floating-point results.
+        The same lap counting (:func:`~varact.guidance.paths.base.lap_and_local`) and the
+        operations of ``_local`` in their order, so the same floating-point results.
         """
-        length = self.length
-        laps = math.floor(s / length)
-        local = s - laps * length
-        if local >= length:  # rounding at the wrap
-            local -= length
-            laps += 1
+        laps, local = lap_and_local(s, self.length)
         kappa = self._kappa
         heading = self._heading0 + local * kappa
         polar = heading - self.direction * 0.5 * math.pi

@@ -31,6 +31,20 @@ __all__ = ["Path", "PathPoint", "PathSamples"]
 _RANGE_TOLERANCE = 1e-9
 
 
+def lap_and_local(s: float, length: float) -> tuple[int, float]:
+    """``(laps, local)`` with ``s = laps * length + local`` [m] and ``0 <= local < length``.
+
+    The wrap of a closed path (its heading continues by ``laps`` full turns); a ``local`` that
+    rounds up to ``length`` at the wrap counts as the next lap.
+    """
+    laps = math.floor(s / length)
+    local = s - laps * length
+    if local >= length:  # rounding at the wrap
+        local -= length
+        laps += 1
+    return laps, local
+
+
 class PathPoint(NamedTuple):
     """One evaluation of a path at arc length ``s``.
 
@@ -121,12 +135,7 @@ class Path(ABC):
 
         What :meth:`evaluate` returns, as a plain tuple (the per-step path of the guidance).
         """
-        length = self.length
-        laps = math.floor(s / length)
-        local = s - laps * length
-        if local >= length:  # rounding at the wrap
-            local -= length
-            laps += 1
+        laps, local = lap_and_local(s, self.length)
         x, y, heading, kappa, dkappa = self._local(local)
         if laps:
             heading += laps * self._turn
