@@ -228,13 +228,14 @@ class FusedWeighted:
         inv = 1.0 / top if top > 0 else 1.0
         scalar[()] = inv
         _multiply(self.K, scalar, self.K)  # H * inv and (Gw^T t) * -inv in one product
-        if not self.all_free:
-            return self._with_lost(previous)
+        fixed = self.fixed  # the lost forces (none when every force is free)
         if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
             window = _rate_window(previous.tolist(), self.steps)
             if window is None:  # pinned: maybe a rate-limit conflict to report
                 return None
             lo, hi, lo_x, hi_x = window
+            if not self.all_free:
+                lo_x, hi_x, fixed = self._lost_window(lo, hi, lo_x, hi_x)
             lo_bound, hi_bound = np.array(lo_x), np.array(hi_x)  # DAQP keeps them until the
         else:  # next call: new arrays
             lo, hi, lo_x, hi_x = self.lo, self.hi, self.lo_x, self.hi_x
@@ -245,19 +246,24 @@ class FusedWeighted:
         if x is None or status != "optimal":
             return backend, x, status, iterations
         tol = FEASIBILITY_TOL
-        forces = []
-        for value, low_x, high_x, low, high, s in zip(x.tolist(), lo_x, hi_x, lo, hi,
-                                                      self.s_list, strict=True):
-            # NaN fails the test; the general (relative) check and the general path judge
-            # whatever fails it
-            if not low_x - tol <= value <= high_x + tol:
+        if self.all_free:
+            forces = []
+            for value, low_x, high_x, low, high, s in zip(x.tolist(), lo_x, hi_x, lo, hi,
+                                                          self.s_list, strict=True):
+                # NaN fails the test; the general (relative) check and the general path judge
+                # whatever fails it
+                if not low_x - tol <= value <= high_x + tol:
+                    return backend, x, status, iterations
+                force = value * s
+                if force < low:  # the guard of Allocator.allocate: round-off only
+                    force = low
+                elif force > high:
+                    force = high
+                forces.append(force)
+        else:
+            forces = self._with_lost(x.tolist(), lo, hi, lo_x, hi_x, fixed)
+            if forces is None:
                 return backend, x, status, iterations
-            force = value * s
-            if force < low:  # the guard of Allocator.allocate: round-off only
-                force = low
-            elif force > high:
-                force = high
-            forces.append(force)
         if not math.isfinite(sum(forces)):  # an infinite bound let an infinite value pass
             return backend, x, status, iterations
         command = np.array(forces)
@@ -266,56 +272,45 @@ class FusedWeighted:
         allocator.stats["calls"] += 1
         return command, residual
 
-    def _with_lost(self, previous: Array | None) -> tuple[Array, Array] | tuple[Any, ...] | None:
-        """The bounds, solve and forces of :meth:`allocate` with some force lost.
+    def _lost_window(self, lo: list[float], hi: list[float], lo_x: list[float],
+                     hi_x: list[float]) -> tuple[list[float], list[float], list[float]]:
+        """The free forces' scaled bounds and every force's fixed value, from the window.
 
-        The lost forces are fixed at the admissible value of their window nearest to 0 (as
-        :meth:`AllocationProblem._refresh` fixes them), the QP is on the free ones, and the
-        forces are assembled and clipped as :func:`~varact.allocation.hot_path._finish` does.
+        ``lo_x``, ``hi_x`` are every force's bounds over its force scale (the free ones' are
+        their ``lo / scale_x``); a lost force is fixed at the admissible value of its window
+        nearest to 0, as :meth:`AllocationProblem._refresh` fixes it.
         """
-        fixed = self.fixed
-        free, s_list = self.free_list, self.s_list
-        if self.steps is not None:  # the rate-limit window within the bounds, in Python floats
-            window = _rate_window(previous.tolist(), self.steps)
-            if window is None:  # pinned: maybe a rate-limit conflict to report
-                return None
-            lo, hi, all_lo_x, all_hi_x = window
-            lo_x = [all_lo_x[i] for i in free]  # lo / force_scale: the free ones' lo / scale_x
-            hi_x = [all_hi_x[i] for i in free]
-            fixed = fixed.copy()
-            zones = self.zones
-            for i in self.lost:
-                fixed[i] = _nearest_to_zero(lo[i], hi[i], zones[i])
-            lo_bound, hi_bound = np.array(lo_x), np.array(hi_x)
-        else:
-            lo, hi, lo_x, hi_x = self.lo, self.hi, self.lo_x, self.hi_x
-            lo_bound, hi_bound = self.lo_bound, self.hi_bound
-        allocator = self.allocator
-        backend = allocator.backend
-        x, status, iterations = backend.solve_stacked(self.H, self.g, self.plan.no_rows, hi_bound,
-                                                      lo_bound)
-        if x is None or status != "optimal":
-            return backend, x, status, iterations
+        free = self.free_list
+        fixed = self.fixed.copy()
+        zones = self.zones
+        for i in self.lost:
+            fixed[i] = _nearest_to_zero(lo[i], hi[i], zones[i])
+        return [lo_x[i] for i in free], [hi_x[i] for i in free], fixed
+
+    def _with_lost(self, values: list[float], lo: list[float], hi: list[float],
+                   lo_x: list[float], hi_x: list[float], fixed: list[float]
+                   ) -> list[float] | None:
+        """The forces of the free ones' solution ``values`` with some force lost, or None.
+
+        The bound test of :meth:`allocate`, then the forces assembled and clipped as
+        :func:`~varact.allocation.hot_path._finish` does (the lost ones at their fixed values);
+        None when a value fails the test or a force is not finite.
+        """
         tol = FEASIBILITY_TOL
-        values = x.tolist()
         for value, low_x, high_x in zip(values, lo_x, hi_x, strict=True):
             if not low_x - tol <= value <= high_x + tol:  # NaN fails too
-                return backend, x, status, iterations
-        forces = fixed.copy()  # the lost forces at their fixed values, the free ones from x
-        for i, value, s in zip(free, values, s_list, strict=True):
+                return None
+        forces = fixed.copy()
+        for i, value, s in zip(self.free_list, values, self.s_list, strict=True):
             forces[i] = value * s
         if not math.isfinite(sum(forces)):
-            return backend, x, status, iterations
+            return None
         for i, (force, low, high) in enumerate(zip(forces, lo, hi, strict=True)):
             if force < low:  # the guard of Allocator.allocate: round-off only
                 forces[i] = low
             elif force > high:
                 forces[i] = high
-        command = np.array(forces)
-        residual = _dot(self.G, command)
-        residual += self.target  # G f - t
-        allocator.stats["calls"] += 1
-        return command, residual
+        return forces
 
 
 def _rate_window(previous: list[float], steps: tuple[tuple[float, float, float, float], ...]
