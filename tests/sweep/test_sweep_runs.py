@@ -226,17 +226,10 @@ def test_a_run_that_kills_every_dask_worker_is_stored_lost_and_the_others_finish
 
 
 def _wait_for_gate(item: tuple[str, str]) -> str:
-    """("fast", gate) returns at once; ("gated", gate) waits until the file ``gate`` exists
-    (at most 20 s) and says whether it was let through."""
+    """``_gate_items(gate)(name)`` for ``item = (name, gate)``, as a module-level function (what
+    a local process pool can send to its workers)."""
     name, gate = item
-    if name == "fast":
-        return "fast"
-    deadline = time.monotonic() + 20.0
-    while not os.path.exists(gate):
-        if time.monotonic() > deadline:
-            return "never released"
-        time.sleep(0.005)
-    return "released"
+    return _gate_items(gate)(name)
 
 
 def test_local_results_are_reported_as_they_finish_not_in_order(tmp_path):
