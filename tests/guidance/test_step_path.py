@@ -237,16 +237,19 @@ def test_a_float_twin_of_the_bias_gives_the_same_c_prime_and_vectoring_tasks():
                 np.testing.assert_allclose(task.target, other.target, rtol=1e-12, atol=1e-12)
 
 
+def _halved(stack):
+    """``stack`` with every task target halved (what the subclasses below return)."""
+    return type(stack)(tuple(type(task)(task.name, task.S, 0.5 * task.target, task.priority,
+                                        task.weight) for task in stack),
+                       stack.law, stack.errors, stack.finished, stack.info)
+
+
 def test_a_law_subclass_overriding_tasks_is_used_by_the_controller_step():
     from varact.guidance import LawC, VirtualTarget
 
     class Slower(LawC):
         def tasks(self, t, state, s, orientation=True):
-            stack = super().tasks(t, state, s, orientation)
-            return type(stack)(tuple(type(task)(task.name, task.S, 0.5 * task.target,
-                                                task.priority, task.weight)
-                                     for task in stack), stack.law, stack.errors,
-                               stack.finished, stack.info)
+            return _halved(super().tasks(t, state, s, orientation))
 
     vehicle = crab3()
     target = VirtualTarget(Circle((0.0, 0.0), 10.0))
@@ -272,11 +275,7 @@ def test_a_c_prime_or_vectoring_subclass_overriding_tasks_is_on_the_per_step_pat
 
     class Halved(base):
         def tasks(self, t, state, s, A=None):
-            stack = super().tasks(t, state, s, A)
-            return type(stack)(tuple(type(task)(task.name, task.S, 0.5 * task.target,
-                                                task.priority, task.weight)
-                                     for task in stack), stack.law, stack.errors,
-                               stack.finished, stack.info)
+            return _halved(super().tasks(t, state, s, A))
 
     vehicle = twin_propeller() if law_name == "LawCPrime" else vectored_rov()
     A = vehicle.geometry * (np.ones(2) if law_name == "LawCPrime"
