@@ -286,12 +286,6 @@ class Controller:
         return self._previous.copy()
 
     # ------------------------------------------------------------------ step
-    def _check_inputs(self, state: ArrayLike, efficiency: ArrayLike | None
-                      ) -> tuple[Array, Array, bytes]:
-        """``state``, ``d`` and its key; a ``d`` equal to the last one is not checked again."""
-        state, _ = _checked_state(state)
-        return (state, *self._check_efficiency(efficiency))
-
     def _check_efficiency(self, efficiency: ArrayLike | None) -> tuple[Array, bytes]:
         """``d`` and its key (its bytes); a ``d`` equal to the last one is not checked again."""
         if efficiency is None:

@@ -153,7 +153,6 @@ class PathFollower:
                           orientation=orientation, **dict(law_c_options or {}))
         self._prime_options = dict(law_c_prime_options or {})
         self._prime: LawCPrime | None = None
-        self._prime_error: str | None = None
         self._prime_failures: dict[float, str] = {}
         self.s: float | None = None
         self.events: list[SwitchEvent] = []

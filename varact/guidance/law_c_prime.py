@@ -129,7 +129,6 @@ class ForwardTurnModel:
         self.E_inv = np.linalg.inv(E)
         self._E_inv = self.E_inv.tolist()
         self._wx, self._wy = -s, c
-        self._uv_from_task = self.E_inv[:2, :].copy()
         self._jacobian_rows = has_bias_jacobian_rows(dynamics)
 
     def accelerations(self, state: ArrayLike, forward_acceleration: float,

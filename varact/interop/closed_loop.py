@@ -23,7 +23,6 @@ from varact._validation import check_positive
 from varact.control import Controller
 from varact.errors import ValidationError
 from varact.interop.controller import (
-    COMMAND_STATE_PREFIX,
     EFFICIENCY_INPUT_PREFIX,
     SteppedController,
     controller_iosystem,
@@ -134,10 +133,3 @@ def closed_loop_response(loop: ClosedLoop, initial_state: ArrayLike, duration: f
     start = loop.initial_state(initial_state, initial_s)
     return control.input_output_response(loop.system, times, estimate, start,
                                          return_states=True)
-
-
-def _state_labels(loop: ClosedLoop) -> list[str]:
-    """Labels of the loop's states (plant then controller)."""
-    names = loop.vehicle.thruster_names
-    return (list(STATE_NAMES) + [f"thrust_{name}" for name in names] + ["s"]
-            + [COMMAND_STATE_PREFIX + name for name in names])
